@@ -141,8 +141,70 @@ def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
     return results
 
 
+def bench_locomotion(overrides: list[str], calls: int = 3) -> dict:
+    """Env steps/s of a robot's locomotion env: physics only (random actions, the env's
+    full step with auto-reset) and PPO end to end (rollout + update), on this machine.
+
+    ``--set robot=NAME`` (default go2), ``--set preset=NAME`` (default gpu); other
+    ``--set`` items override the preset's fields (e.g. ``ppo.num_envs=8192``).
+    """
+    import jax
+
+    from lovon_jax.config import apply_overrides
+    from lovon_jax.envs.locomotion import make_env
+    from lovon_jax.train import locomotion, ppo
+    from lovon_jax.train.presets import locomotion_preset
+    from lovon_jax.train.pretrain import make_mesh
+
+    options = {"robot": "go2", "preset": "gpu"}
+    fields = [item for item in overrides if item.partition("=")[0] not in options]
+    options.update(item.partition("=")[::2] for item in overrides if item not in fields)
+    config = apply_overrides(locomotion_preset(options["preset"], options["robot"]), fields)
+    env = make_env(options["robot"], config.env)
+    env_fns = locomotion.env_functions(env)
+    mesh = make_mesh()
+    cfg = config.ppo
+    cfg.check(mesh.devices.size)
+    results = {"benchmark": "locomotion", "device": _device(), "robot": options["robot"],
+               "num_envs": cfg.num_envs, "unroll_length": cfg.unroll_length}  # fmt: skip
+
+    def physics(env_state, key):
+        def one(state, key_t):
+            action = jax.random.uniform(key_t, (cfg.num_envs, env.action_size), minval=-1, maxval=1)
+            return env_fns.step(state, action), None
+
+        return jax.lax.scan(one, env_state, jax.random.split(key, cfg.unroll_length))[0]
+
+    env_state, tracker = ppo.start_envs(env_fns, jax.random.PRNGKey(0), cfg.num_envs, mesh)
+    physics = jax.jit(physics, donate_argnums=0)
+    started = time.perf_counter()
+    env_state = jax.block_until_ready(physics(env_state, jax.random.PRNGKey(1)))
+    results["physics_jit_s"] = round(time.perf_counter() - started, 2)
+    started = time.perf_counter()
+    for i in range(calls):
+        env_state = physics(env_state, jax.random.PRNGKey(2 + i))
+    jax.block_until_ready(env_state)
+    results["physics_steps_per_s"] = round(calls * cfg.steps_per_iteration / (time.perf_counter() - started))
+    networks = ppo.make_networks(cfg, env.observation_size, env.action_size)
+    optimizer = ppo.make_optimizer(cfg)
+    state = ppo.init_training_state(cfg, networks, env.observation_size, optimizer)
+    state = jax.device_put(state, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
+    train_call = ppo.make_train_call(env_fns, networks, optimizer, cfg, mesh)
+    started = time.perf_counter()
+    state, env_state, tracker, metrics = train_call(state, env_state, tracker)
+    jax.block_until_ready(metrics)
+    results["ppo_jit_s"] = round(time.perf_counter() - started, 2)
+    started = time.perf_counter()
+    for _ in range(calls):
+        state, env_state, tracker, metrics = train_call(state, env_state, tracker)
+    jax.block_until_ready(metrics)
+    results["ppo_steps_per_s"] = round(calls * cfg.steps_per_call / (time.perf_counter() - started))
+    return results
+
+
 def run(what: str, overrides: list[str]) -> dict:
-    benches = {"data": bench_data, "language": bench_language, "runtime": bench_runtime}
+    benches = {"data": bench_data, "language": bench_language, "runtime": bench_runtime,
+               "locomotion": bench_locomotion}  # fmt: skip
     return benches[what](overrides)
 
 

@@ -10,7 +10,10 @@ import dataclasses
 
 from lovon_jax.config import ConfigError
 from lovon_jax.dataset import GeneratorOptions
+from lovon_jax.envs.locomotion_config import EnvConfig
 from lovon_jax.models import SIZES, TransformerConfig
+
+from .ppo import PPOConfig
 
 PRESET_NAMES = ("test", "cpu", "gpu", "paper")
 
@@ -145,3 +148,46 @@ def with_size(config: LanguageConfig, size: str | None) -> LanguageConfig:
     if size not in SIZES:
         raise ConfigError(f"unknown size {size!r}: choose one of {', '.join(SIZES)}")
     return dataclasses.replace(config, l2mm=dataclasses.replace(SIZES[size], max_len=64))
+
+
+# --- locomotion ---------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class LocomotionConfig:
+    """The locomotion stage: PPO on the MJX velocity-tracking env of one robot.
+
+    Attributes:
+        env: the env (rewards, command resampling, randomisation, pushes).
+        ppo: PPO's hyper-parameters, the networks' sizes and the schedule.
+    """
+
+    env: EnvConfig = EnvConfig()
+    ppo: PPOConfig = PPOConfig()
+
+
+_TINY_PPO = PPOConfig(num_envs=8, unroll_length=4, num_minibatches=2, num_updates_per_batch=1,
+                      num_timesteps=64, iterations_per_call=1, policy_hidden=(16, 16),
+                      value_hidden=(16, 16))  # fmt: skip
+_CPU_PPO = PPOConfig(num_envs=256, num_minibatches=8, num_timesteps=2_000_000,
+                     iterations_per_call=5, policy_hidden=(128, 128), value_hidden=(128, 128))  # fmt: skip
+_GPU_PPO = PPOConfig(num_timesteps=150_000_000, iterations_per_call=20)
+
+LOCOMOTION_PRESETS: dict[str, LocomotionConfig] = {
+    "test": LocomotionConfig(env=EnvConfig(episode_length_s=1.0), ppo=_TINY_PPO),
+    "cpu": LocomotionConfig(ppo=_CPU_PPO),
+    "gpu": LocomotionConfig(ppo=_GPU_PPO),
+    "paper": LocomotionConfig(ppo=dataclasses.replace(_GPU_PPO, num_timesteps=400_000_000)),
+}
+# A biped needs longer to learn to balance than a quadruped.
+_ROBOT_TIMESTEPS = {("gpu", "h1_2"): 250_000_000}
+
+
+def locomotion_preset(name: str, robot: str) -> LocomotionConfig:
+    if name not in LOCOMOTION_PRESETS:
+        raise ConfigError(f"unknown preset {name!r}: choose one of {', '.join(PRESET_NAMES)}")
+    config = LOCOMOTION_PRESETS[name]
+    steps = _ROBOT_TIMESTEPS.get((name, robot))
+    if steps:
+        config = dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, num_timesteps=steps))
+    return config

@@ -251,10 +251,10 @@ def _write_config(out: Path, config: LanguageConfig, vocab: Vocabulary) -> None:
 class MetricsLog:
     """``metrics.jsonl`` plus TensorBoard; on resume, drops lines past the checkpoint."""
 
-    def __init__(self, out: Path, resume_epoch: int):
+    def __init__(self, out: Path, resume_epoch: int, index_key: str = "epoch"):
         self.path = out / "metrics.jsonl"
         lines = self.path.read_text().splitlines() if self.path.exists() else []
-        kept = [l for l in lines if l.strip() and json.loads(l).get("epoch", 0) <= resume_epoch]
+        kept = [l for l in lines if l.strip() and json.loads(l).get(index_key, 0) <= resume_epoch]
         self.path.write_text("".join(l + "\n" for l in kept))
         from tensorboardX import SummaryWriter
 

@@ -1,0 +1,192 @@
+"""Training the low-level locomotion policy of a robot with PPO on MJX.
+
+``train_locomotion(config, robot, out)`` writes a run directory:
+
+    config.json      {"stage": "locomotion", "robot", "config": every field}
+    metrics.jsonl    one line per jitted call (``iterations_per_call`` PPO iterations)
+    tb/              TensorBoard
+    checkpoints/     Orbax: parameters, optimiser, normaliser, counters (the resume point)
+    policy/          the policy MLP and its normaliser for the navigation env and export
+                     (lovon_jax.runtime.locomotion_policy's format)
+    summary.json     wall-clock, JIT time, env steps/s, last metrics
+
+A run that is cut (killed, or stopped by ``max_seconds``) resumes from its last
+checkpoint when the same command runs again; the envs start fresh episodes then
+(their physics state is not checkpointed: PPO's data is on-policy anyway).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from lovon_jax import config as config_lib
+from lovon_jax import robots
+from lovon_jax.envs.locomotion import LocomotionEnv, make_env
+from lovon_jax.runtime.locomotion_policy import save_policy
+
+from . import checkpoint, ppo
+from .presets import LocomotionConfig
+from .pretrain import MetricsLog, _printer, make_mesh
+
+
+def _config_record(robot: str, config: LocomotionConfig) -> dict:
+    return json.loads(json.dumps(
+        {"stage": "locomotion", "robot": robot, "config": config_lib.to_dict(config)}
+    ))  # fmt: skip
+
+
+def _write_config(out: Path, robot: str, config: LocomotionConfig) -> None:
+    path = out / "config.json"
+    record = _config_record(robot, config)
+    if path.exists():
+        if json.loads(path.read_text()) != record:
+            raise config_lib.ConfigError(
+                f"{out} holds a locomotion run with another robot or config; resume it "
+                "with the same --robot, --preset and --set flags, or choose a new --out"
+            )
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=2, sort_keys=True))
+
+
+def env_functions(env: LocomotionEnv) -> ppo.EnvFunctions:
+    return ppo.EnvFunctions(reset=jax.vmap(env.reset), step=jax.vmap(env.autoreset_step))
+
+
+def export_policy(out: Path, env: LocomotionEnv, params: ppo.PolicyParams) -> Path:
+    """Writes ``out/policy`` from the trained parameters (NumPy, float32)."""
+    kernels, biases = ppo.policy_mlp_arrays(jax.device_get(params.policy))
+    normalizer = jax.device_get(params.normalizer)
+    spec = env.spec
+    meta = {
+        "robot": spec.name,
+        "control_dt": env.config.control_dt,
+        "action_scale": np.asarray(spec.action_scale, np.float64).tolist(),
+        "default_pose": np.asarray(spec.default_pose, np.float64).tolist(),
+        "command_low": np.asarray(spec.command_low, np.float64).tolist(),
+        "command_high": np.asarray(spec.command_high, np.float64).tolist(),
+    }
+    return save_policy(
+        out / "policy",
+        kernels,
+        biases,
+        np.asarray(normalizer.mean["policy"], np.float32),
+        np.asarray(normalizer.std["policy"], np.float32),
+        meta,
+    )
+
+
+def train_locomotion(
+    config: LocomotionConfig,
+    robot: str,
+    out: str | Path,
+    progress: bool = True,
+    devices=None,
+    max_seconds: float | None = None,
+) -> dict:
+    """Trains (or resumes) the locomotion policy of ``robot`` into ``out``.
+
+    Args:
+        config: the stage's config.
+        robot: go2, b2 or h1_2.
+        out: the run directory.
+        progress: print a line per call to stderr.
+        devices: devices to split the envs over (default: all visible).
+        max_seconds: stop (checkpointed, resumable) after the first call that ends
+            past this many seconds of training; None = run to ``num_timesteps``.
+
+    Returns:
+        The summary also written to ``out/summary.json``.
+    """
+    robots.load_spec(robot)  # an unknown robot fails here, before any compile
+    out = Path(out)
+    log = _printer(progress)
+    _write_config(out, robot, config)
+    mesh = make_mesh(devices)
+    num_devices = mesh.devices.size
+    config.ppo.check(num_devices)
+    env = make_env(robot, config.env)
+    env_fns = env_functions(env)
+    networks = ppo.make_networks(config.ppo, env.observation_size, env.action_size)
+    optimizer = ppo.make_optimizer(config.ppo)
+    state = ppo.init_training_state(config.ppo, networks, env.observation_size, optimizer)
+    manager = checkpoint.manager(out / "checkpoints")
+    calls_done = 0
+    if manager.latest_step() is not None:
+        state = checkpoint.restore(manager, state)
+        calls_done = int(manager.latest_step()) + 1
+        log(f"resuming {out} after call {calls_done} ({float(state.env_steps):,.0f} env steps)")
+    metrics_log = MetricsLog(out, calls_done - 1, index_key="call")
+    replicated = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
+    state = jax.device_put(state, replicated)
+    env_key = jax.random.fold_in(jax.random.PRNGKey(config.ppo.seed + 1), calls_done)
+    env_state, tracker = ppo.start_envs(env_fns, env_key, config.ppo.num_envs, mesh)
+    train_call = ppo.make_train_call(env_fns, networks, optimizer, config.ppo, mesh)
+    total_calls = config.ppo.num_calls
+    log(f"{robot}: {config.ppo.num_envs} envs on {num_devices} {jax.default_backend()} "
+        f"device(s), {total_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
+    started = time.perf_counter()
+    jit_s, record, trained_s, steps_this_run = None, {}, 0.0, 0
+    for call in range(calls_done, total_calls):
+        t0 = time.perf_counter()
+        state, env_state, tracker, metrics = train_call(state, env_state, tracker)
+        metrics = ppo.summarize(metrics)
+        elapsed = time.perf_counter() - t0
+        if jit_s is None:
+            jit_s = elapsed  # compile + the first call
+        else:
+            trained_s += elapsed
+            steps_this_run += config.ppo.steps_per_call
+        record = {"call": call, "step": int(state.env_steps), "time_s": round(elapsed, 3),
+                  "env_steps_per_s": round(config.ppo.steps_per_call / elapsed, 1), **metrics}  # fmt: skip
+        metrics_log.write(record)
+        checkpoint.save(manager, call, state)
+        log(f"call {call + 1}/{total_calls}: {int(state.env_steps):,} steps, return "
+            f"{metrics.get('episode/return', float('nan')):.2f}, length "
+            f"{metrics.get('episode/length', float('nan')):.0f}, fall "
+            f"{metrics.get('env/fall', 0.0):.4f}/step, {record['env_steps_per_s']:,.0f} steps/s")  # fmt: skip
+        if max_seconds is not None and time.perf_counter() - started > max_seconds:
+            break
+    finished = int(state.env_steps) >= config.ppo.num_calls * config.ppo.steps_per_call
+    export_policy(out, env, state.params)
+    summary = {
+        "stage": "locomotion",
+        "robot": robot,
+        "finished": finished,
+        "env_steps": int(state.env_steps),
+        "wall_clock_s": round(time.perf_counter() - started, 2),
+        "jit_and_first_call_s": None if jit_s is None else round(jit_s, 2),
+        "env_steps_per_s": round(steps_this_run / trained_s, 1) if trained_s else None,
+        "num_devices": num_devices,
+        "backend": jax.default_backend(),
+        "device": str(jax.devices()[0].device_kind),
+        "last": record,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def find_locomotion_dir(run: str | Path) -> Path:
+    """Accepts a locomotion stage directory or a pipeline RUN_DIR."""
+    run = Path(run)
+    for candidate in (run, run / "locomotion"):
+        path = candidate / "config.json"
+        if path.exists() and json.loads(path.read_text()).get("stage") == "locomotion":
+            if not (candidate / "policy").exists():
+                raise FileNotFoundError(
+                    f"{candidate}: training has not finished (no policy/); run `lovon "
+                    "train locomotion` with the same flags again to resume it"
+                )
+            return candidate
+    raise FileNotFoundError(f"{run}: neither a locomotion run nor a pipeline RUN_DIR with one")
+
+
+def load_locomotion_config(run: str | Path) -> tuple[str, LocomotionConfig]:
+    """(robot, config) of a locomotion run."""
+    stored = json.loads((find_locomotion_dir(run) / "config.json").read_text())
+    return stored["robot"], config_lib.from_dict(LocomotionConfig, stored["config"])

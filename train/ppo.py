@@ -1,0 +1,370 @@
+"""The project's PPO trainer loop, built from Brax's PPO parts.
+
+Brax's ``ppo.train`` no longer starts on current JAX (it calls
+``jax.device_put_replicated``, which JAX removed), so the loop is ours; the parts
+are Brax's: the PPO loss with GAE (``brax.training.agents.ppo.losses``), the
+networks and tanh-normal distribution (``ppo.networks``) and the running
+observation statistics (``acme.running_statistics``).
+
+One *iteration* = an unroll of ``unroll_length`` steps in every env, then
+``num_updates_per_batch`` passes of SGD over it in ``num_minibatches`` minibatches.
+``iterations_per_call`` iterations run inside one jitted ``lax.scan``. Data
+parallelism comes from ``jax.sharding``: the env batch is split over a one-axis
+mesh ("data") and the parameters are replicated; XLA inserts the reductions.
+
+The env and the networks are arguments (:class:`EnvFunctions`,
+``ppo_networks.PPONetworks``), so the same loop trains the locomotion policy and
+fine-tunes the L2MM. An env state must carry ``obs`` and ``final_obs``
+(observation dicts), ``reward``, ``terminated``, ``truncated`` and ``metrics``
+(a dict of per-env scalars, every key present from reset on).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from brax.training import types as brax_types
+from brax.training.acme import running_statistics, specs
+from brax.training.agents.ppo import losses as ppo_losses
+from brax.training.agents.ppo import networks as ppo_networks
+from flax import struct
+from jax.sharding import Mesh, NamedSharding
+from jax.sharding import PartitionSpec as P
+
+from lovon_jax.config import ConfigError
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    """PPO's hyper-parameters (defaults: MuJoCo Playground's joystick settings).
+
+    Attributes:
+        num_envs: envs stepped in parallel (split over all devices).
+        unroll_length: steps per env per iteration.
+        num_minibatches: minibatches per SGD pass (num_envs must divide by it).
+        num_updates_per_batch: SGD passes over each iteration's data.
+        learning_rate: Adam's learning rate.
+        entropy_cost: weight of the entropy bonus.
+        discounting: the discount γ.
+        gae_lambda: GAE's λ.
+        clipping_epsilon: PPO's ratio clip.
+        reward_scaling: rewards are multiplied by this in the loss.
+        max_grad_norm: global gradient-norm clip.
+        normalize_observations: keep running mean/std of the observations.
+        num_timesteps: env steps to train for (rounded up to whole calls).
+        iterations_per_call: iterations fused into one jitted call (a log line
+            and a checkpoint after each call).
+        policy_hidden: the policy MLP's hidden sizes.
+        value_hidden: the value MLP's hidden sizes.
+        seed: initialisation and sampling seed.
+    """
+
+    num_envs: int = 8192
+    unroll_length: int = 20
+    num_minibatches: int = 32
+    num_updates_per_batch: int = 4
+    learning_rate: float = 3e-4
+    entropy_cost: float = 1e-2
+    discounting: float = 0.97
+    gae_lambda: float = 0.95
+    clipping_epsilon: float = 0.2
+    reward_scaling: float = 1.0
+    max_grad_norm: float = 1.0
+    normalize_observations: bool = True
+    num_timesteps: int = 200_000_000
+    iterations_per_call: int = 10
+    policy_hidden: tuple[int, ...] = (512, 256, 128)
+    value_hidden: tuple[int, ...] = (512, 256, 128)
+    seed: int = 0
+
+    @property
+    def steps_per_iteration(self) -> int:
+        return self.num_envs * self.unroll_length
+
+    @property
+    def steps_per_call(self) -> int:
+        return self.steps_per_iteration * self.iterations_per_call
+
+    @property
+    def num_calls(self) -> int:
+        return max(1, -(-self.num_timesteps // self.steps_per_call))
+
+    def check(self, num_devices: int) -> None:
+        """Raises ConfigError for sizes that do not divide (naming the numbers)."""
+        if self.num_envs % self.num_minibatches:
+            raise ConfigError(
+                f"ppo.num_envs {self.num_envs} is not divisible by "
+                f"ppo.num_minibatches {self.num_minibatches}"
+            )
+        if self.num_envs % num_devices:
+            raise ConfigError(
+                f"ppo.num_envs {self.num_envs} is not divisible by the {num_devices} devices"
+            )
+        for name in ("unroll_length", "num_updates_per_batch", "iterations_per_call"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"ppo.{name} must be at least 1")
+
+
+class EnvFunctions(NamedTuple):
+    """A batched env: ``reset(keys [B]) -> state``, ``step(state, action [B, A]) -> state``
+    (auto-resetting, with ``final_obs``). Both act on the whole batch."""
+
+    reset: Callable[[jax.Array], Any]
+    step: Callable[[Any, jax.Array], Any]
+
+
+@struct.dataclass
+class PolicyParams:
+    """What acting and the loss need: the normaliser, the policy and the value net."""
+
+    normalizer: running_statistics.RunningStatisticsState
+    policy: Any
+    value: Any
+
+
+@struct.dataclass
+class TrainingState:
+    """Everything a checkpoint holds (envs are re-created on resume)."""
+
+    params: PolicyParams
+    opt_state: optax.OptState
+    iteration: jax.Array
+    env_steps: jax.Array
+    key: jax.Array
+
+
+@struct.dataclass
+class EpisodeTracker:
+    """Per-env running return and length, to report finished episodes."""
+
+    ret: jax.Array
+    length: jax.Array
+
+
+class Transition(NamedTuple):
+    observation: Any
+    action: jax.Array
+    reward: jax.Array
+    discount: jax.Array
+    next_observation: Any
+    extras: dict
+
+
+def make_optimizer(config: PPOConfig) -> optax.GradientTransformation:
+    return optax.chain(
+        optax.clip_by_global_norm(config.max_grad_norm),
+        optax.adam(config.learning_rate),
+    )
+
+
+def make_networks(
+    config: PPOConfig, observation_size: dict[str, tuple[int, ...]], action_size: int
+) -> ppo_networks.PPONetworks:
+    """Brax's MLP actor (tanh-normal) on ``policy`` and critic on ``critic``."""
+    normalize = (
+        running_statistics.normalize
+        if config.normalize_observations
+        else brax_types.identity_observation_preprocessor
+    )
+    return ppo_networks.make_ppo_networks(
+        observation_size,
+        action_size,
+        preprocess_observations_fn=normalize,
+        policy_hidden_layer_sizes=config.policy_hidden,
+        value_hidden_layer_sizes=config.value_hidden,
+        policy_obs_key="policy",
+        value_obs_key="critic",
+    )
+
+
+def init_training_state(
+    config: PPOConfig,
+    networks: ppo_networks.PPONetworks,
+    observation_size: dict[str, tuple[int, ...]],
+    optimizer: optax.GradientTransformation,
+) -> TrainingState:
+    key = jax.random.PRNGKey(config.seed)
+    key, key_policy, key_value = jax.random.split(key, 3)
+    obs_spec = {k: specs.Array(shape, jnp.float32) for k, shape in observation_size.items()}
+    params = PolicyParams(
+        normalizer=running_statistics.init_state(obs_spec),
+        policy=networks.policy_network.init(key_policy),
+        value=networks.value_network.init(key_value),
+    )
+    return TrainingState(
+        params=params,
+        opt_state=optimizer.init((params.policy, params.value)),
+        iteration=jnp.zeros((), jnp.int32),
+        env_steps=jnp.zeros((), jnp.float32),
+        key=key,
+    )
+
+
+def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, tracker,
+             key: jax.Array, unroll_length: int):  # fmt: skip
+    """``unroll_length`` steps of the stochastic policy: transitions [T, B, ...]."""
+    dist = networks.parametric_action_distribution
+
+    def one_step(carry, key_step):
+        env_state, tracker = carry
+        obs = env_state.obs
+        logits = networks.policy_network.apply(params.normalizer, params.policy, obs)
+        raw = dist.sample_no_postprocessing(logits, key_step)
+        log_prob = dist.log_prob(logits, raw)
+        next_state = env.step(env_state, dist.postprocess(raw))
+        done = next_state.terminated | next_state.truncated
+        ret = tracker.ret + next_state.reward
+        length = tracker.length + 1
+        finished = {
+            "episode/return_sum": jnp.sum(jnp.where(done, ret, 0.0)),
+            "episode/length_sum": jnp.sum(jnp.where(done, length, 0)).astype(jnp.float32),
+            "episode/count": jnp.sum(done).astype(jnp.float32),
+        }
+        tracker = EpisodeTracker(ret=jnp.where(done, 0.0, ret), length=jnp.where(done, 0, length))
+        transition = Transition(
+            observation=obs,
+            action=raw,
+            reward=next_state.reward,
+            discount=1.0 - next_state.terminated.astype(jnp.float32),
+            next_observation=next_state.final_obs,
+            extras={
+                "policy_extras": {"raw_action": raw, "log_prob": log_prob,
+                                  "distribution_params": logits},  # fmt: skip
+                "state_extras": {"truncation": next_state.truncated.astype(jnp.float32)},
+            },
+        )
+        step_metrics = {k: jnp.mean(v) for k, v in next_state.metrics.items()}
+        step_metrics["reward/total"] = jnp.mean(next_state.reward)
+        return (next_state, tracker), (transition, step_metrics, finished)
+
+    keys = jax.random.split(key, unroll_length)
+    (env_state, tracker), (data, step_metrics, finished) = jax.lax.scan(
+        one_step, (env_state, tracker), keys
+    )
+    metrics = {k: jnp.mean(v) for k, v in step_metrics.items()}
+    metrics.update({k: jnp.sum(v) for k, v in finished.items()})
+    return env_state, tracker, data, metrics
+
+
+def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, mesh: Mesh):
+    """``call(state, env_state, tracker) -> (state, env_state, tracker, metrics)``: jitted,
+    ``config.iterations_per_call`` iterations; metrics are means over them."""
+
+    def loss_fn(policy_value, normalizer, minibatch, key):
+        params = PolicyParams(normalizer, policy_value[0], policy_value[1])
+        return ppo_losses.compute_ppo_loss(
+            params=params,
+            normalizer_params=normalizer,
+            data=minibatch,
+            rng=key,
+            ppo_network=networks,
+            entropy_cost=config.entropy_cost,
+            discounting=config.discounting,
+            reward_scaling=config.reward_scaling,
+            gae_lambda=config.gae_lambda,
+            clipping_epsilon=config.clipping_epsilon,
+        )
+
+    grad_fn = jax.value_and_grad(loss_fn, has_aux=True)
+
+    def sgd_pass(carry, key):
+        policy_value, opt_state, normalizer, data = carry
+        key_perm, key_loss = jax.random.split(key)
+        order = jax.random.permutation(key_perm, config.num_envs)
+        minibatches = jax.tree.map(
+            lambda x: x[order].reshape((config.num_minibatches, -1) + x.shape[1:]), data
+        )
+
+        def minibatch_step(carry, inputs):
+            policy_value, opt_state = carry
+            minibatch, key_mb = inputs
+            (_, loss_metrics), grads = grad_fn(policy_value, normalizer, minibatch, key_mb)
+            updates, opt_state = optimizer.update(grads, opt_state)
+            return (optax.apply_updates(policy_value, updates), opt_state), loss_metrics
+
+        keys = jax.random.split(key_loss, config.num_minibatches)
+        (policy_value, opt_state), loss_metrics = jax.lax.scan(
+            minibatch_step, (policy_value, opt_state), (minibatches, keys)
+        )
+        return (policy_value, opt_state, normalizer, data), loss_metrics
+
+    def iteration(carry, _):
+        state, env_state, tracker = carry
+        key, key_rollout, key_sgd = jax.random.split(state.key, 3)
+        env_state, tracker, data, rollout_metrics = _rollout(
+            env, networks, state.params, env_state, tracker, key_rollout, config.unroll_length
+        )
+        data = jax.tree.map(lambda x: jnp.swapaxes(x, 0, 1), data)  # [B, T, ...]
+        normalizer = state.params.normalizer
+        if config.normalize_observations:
+            normalizer = running_statistics.update(normalizer, data.observation)
+        policy_value = (state.params.policy, state.params.value)
+        (policy_value, opt_state, _, _), loss_metrics = jax.lax.scan(
+            sgd_pass,
+            (policy_value, state.opt_state, normalizer, data),
+            jax.random.split(key_sgd, config.num_updates_per_batch),
+        )
+        state = TrainingState(
+            params=PolicyParams(normalizer, policy_value[0], policy_value[1]),
+            opt_state=opt_state,
+            iteration=state.iteration + 1,
+            env_steps=state.env_steps + config.steps_per_iteration,
+            key=key,
+        )
+        metrics = {**rollout_metrics, **{f"loss/{k}": jnp.mean(v) for k, v in loss_metrics.items()}}
+        return (state, env_state, tracker), metrics
+
+    def call(state, env_state, tracker):
+        (state, env_state, tracker), metrics = jax.lax.scan(
+            iteration, (state, env_state, tracker), None, length=config.iterations_per_call
+        )
+        summed = {k for k in metrics if k.startswith("episode/")}
+        return state, env_state, tracker, {
+            k: jnp.sum(v) if k in summed else jnp.mean(v) for k, v in metrics.items()
+        }
+
+    replicated = NamedSharding(mesh, P())
+    return jax.jit(call, donate_argnums=(0, 1, 2), out_shardings=(replicated, None, None, replicated))
+
+
+def env_sharding(mesh: Mesh) -> NamedSharding:
+    """Batched env arrays [B, ...]: the env axis split over the devices."""
+    return NamedSharding(mesh, P("data"))
+
+
+def start_envs(env: EnvFunctions, key: jax.Array, num_envs: int, mesh: Mesh):
+    """Resets ``num_envs`` envs, sharded over the mesh; a fresh episode tracker."""
+    split = env_sharding(mesh)
+    keys = jax.device_put(jax.random.split(key, num_envs), split)
+    env_state = jax.jit(env.reset, out_shardings=split)(keys)
+    tracker = EpisodeTracker(
+        ret=jax.device_put(jnp.zeros(num_envs, jnp.float32), split),
+        length=jax.device_put(jnp.zeros(num_envs, jnp.int32), split),
+    )
+    return env_state, tracker
+
+
+def summarize(metrics: dict) -> dict[str, float]:
+    """Host metrics: episode sums turned into means."""
+    host = {k: float(v) for k, v in jax.device_get(metrics).items()}
+    count = host.pop("episode/count")
+    returns, lengths = host.pop("episode/return_sum"), host.pop("episode/length_sum")
+    host["episode/finished"] = count
+    if count > 0:
+        host["episode/return"] = returns / count
+        host["episode/length"] = lengths / count
+    return host
+
+
+def policy_mlp_arrays(policy_params) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The Brax policy MLP's ``hidden_<i>`` kernels and biases, in layer order."""
+    layers = policy_params["params"]
+    names = sorted(layers, key=lambda n: int(n.split("_")[-1]))
+    kernels = [np.asarray(layers[n]["kernel"], np.float32) for n in names]
+    biases = [np.asarray(layers[n]["bias"], np.float32) for n in names]
+    return kernels, biases
