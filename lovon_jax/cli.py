@@ -99,6 +99,20 @@ def cmd_train_language(args) -> int:
     return 0
 
 
+def cmd_train_locomotion(args) -> int:
+    from lovon_jax.config import apply_overrides
+    from lovon_jax.robots import load_spec
+    from lovon_jax.train.locomotion import train_locomotion
+    from lovon_jax.train.presets import locomotion_preset
+
+    load_spec(args.robot)  # an unknown robot is bad input, before any compile
+    config = apply_overrides(locomotion_preset(args.preset, args.robot), args.set)
+    max_seconds = None if args.max_minutes is None else 60.0 * args.max_minutes
+    summary = train_locomotion(config, args.robot, args.out, max_seconds=max_seconds)
+    print(json.dumps(summary, indent=1))
+    return 0 if summary["finished"] or max_seconds is not None else 1
+
+
 def cmd_eval_language(args) -> int:
     from lovon_jax.eval.language import evaluate_language, markdown_report
 
@@ -219,6 +233,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(p)
     p.set_defaults(handler=cmd_train_language)
 
+    p = train.add_parser("locomotion", help="train a robot's walking policy with PPO on MJX")
+    p.add_argument("--preset", required=True, help="test, cpu, gpu or paper")
+    p.add_argument("--robot", required=True, help="go2, b2 or h1_2")
+    p.add_argument("--out", required=True)
+    p.add_argument("--max-minutes", type=float,
+                   help="stop after this long (checkpointed); the same command resumes")  # fmt: skip
+    _add_set(p)
+    p.set_defaults(handler=cmd_train_locomotion)
+
     evaluate = commands.add_parser("eval", help="evaluate a trained stage").add_subparsers(
         dest="eval_command", required=True)  # fmt: skip
     p = evaluate.add_parser("language", help="held-out phrasing metrics of a language run")
@@ -239,7 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=cmd_robots)
 
     p = commands.add_parser("bench", help="benchmarks")
-    p.add_argument("what", choices=("data", "language", "runtime"))
+    p.add_argument("what", choices=("data", "language", "locomotion", "runtime"))
     p.add_argument("--out", metavar="FILE.json")
     _add_set(p)
     p.set_defaults(handler=cmd_bench)
