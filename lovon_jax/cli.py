@@ -121,6 +121,24 @@ def cmd_eval_language(args) -> int:
     return 0
 
 
+def cmd_eval_locomotion(args) -> int:
+    import dataclasses
+
+    from lovon_jax.config import apply_overrides
+    from lovon_jax.eval.locomotion import LocomotionEvalConfig, evaluate_locomotion
+    from lovon_jax.eval.locomotion_report import markdown_report
+
+    if args.run is None and args.robot is None:
+        raise UsageError("give a locomotion RUN directory, or --robot NAME for its shipped policy")
+    flags = {k: getattr(args, k) for k in ("episodes", "seconds", "seed")}
+    config = LocomotionEvalConfig(**{k: v for k, v in flags.items() if v is not None})
+    config = apply_overrides(config, args.set)
+    results = evaluate_locomotion(args.run, args.out, config, args.robot)
+    print(markdown_report(results))
+    print(f"wrote {results['out']} ({dataclasses.asdict(config)})", file=sys.stderr)
+    return 0
+
+
 def cmd_predict(args) -> int:
     import numpy as np
 
@@ -193,6 +211,25 @@ def cmd_calibrate_blur(args) -> int:
     return 0
 
 
+# --- export, run (the robot runtime) ---------------------------------------------
+
+
+def cmd_export(args) -> int:
+    from lovon_jax.export import export_run
+
+    print(json.dumps(export_run(args.run, args.out, args.robot, args.policy), indent=1))
+    return 0
+
+
+def cmd_run(args) -> int:
+    from lovon_jax.runtime.session import RunOptions, run_session
+
+    options = {k: v for k, v in vars(args).items() if k not in ("command", "handler")}
+    summary, code = run_session(RunOptions(**options))
+    print(json.dumps(summary, indent=1))
+    return code
+
+
 # --- the parser ---------------------------------------------------------------
 
 
@@ -248,6 +285,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run")
     p.add_argument("--out", help="output directory (default: RUN/report)")
     p.set_defaults(handler=cmd_eval_language)
+    p = evaluate.add_parser("locomotion", help="velocity tracking, falls and energy of a locomotion policy")
+    p.add_argument("run", nargs="?", help="a locomotion run, a pipeline RUN_DIR or a policy directory")
+    p.add_argument("--robot", help="with no RUN: the policy shipped at robots/ROBOT/policy")
+    p.add_argument("--episodes", type=int, help="episodes, batched in MJX (default 128)")
+    p.add_argument("--seconds", type=float, help="length of an episode, s (default 10)")
+    p.add_argument("--seed", type=int, help="seed of commands, physics and pushes (default 0)")
+    p.add_argument("--out", help="output directory (default: RUN/report)")
+    _add_set(p)
+    p.set_defaults(handler=cmd_eval_locomotion)
 
     p = commands.add_parser("predict", help="run the pretrained models on text or records")
     p.add_argument("run")
@@ -272,6 +318,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--blurred-share", type=float, default=0.2,
                    help="share of the clip's frames expected to be blurred (default 0.2)")  # fmt: skip
     p.set_defaults(handler=cmd_calibrate_blur)
+
+    p = commands.add_parser("export", help="write a runtime bundle from a trained run")
+    p.add_argument("run", help="a language stage directory or a pipeline RUN_DIR")
+    p.add_argument("--out", required=True, metavar="BUNDLE")
+    p.add_argument("--robot", help="the robot (picks its shipped policy and spec)")
+    p.add_argument("--policy", metavar="DIR", help="bundle this locomotion policy directory")
+    p.set_defaults(handler=cmd_export)
+
+    p = commands.add_parser("run", help="run a task: frames in, velocity commands out")
+    p.add_argument("--bundle", required=True, metavar="B")
+    p.add_argument("--robot", metavar="R")
+    p.add_argument("--backend", required=True, choices=("sim", "unitree", "ros2", "log"))
+    p.add_argument("--task", required=True, metavar="TEXT")
+    p.add_argument("--camera", metavar="sim|video:PATH|device:N")
+    p.add_argument("--scene", metavar="heldout:SEED")
+    p.add_argument("--max-steps", type=int, default=3000, metavar="N")
+    p.add_argument("--out", metavar="DIR", help="summary.json (and on the sim video.mp4) go here")
+    p.add_argument("--detector", choices=("color", "projection", "yolo"),
+                   help="default: color on the sim, yolo elsewhere")  # fmt: skip
+    p.add_argument("--yolo-weights", metavar="PATH")
+    p.add_argument("--planner", choices=("rule", "chat"), default="rule")
+    p.add_argument("--planner-url", help="OpenAI-compatible API root (else LOVON_PLANNER_URL)")
+    p.add_argument("--planner-model", help="else LOVON_PLANNER_MODEL")
+    p.add_argument("--planner-key", help="else LOVON_PLANNER_KEY or OPENAI_API_KEY")
+    p.add_argument("--blur-threshold", type=float, default=150.0, help="T_blur (default 150)")
+    p.add_argument("--control-dt", type=float, default=0.1, help="s per loop step (default 0.1)")
+    p.add_argument("--ros-topic", default="cmd_vel")
+    p.add_argument("--network-interface", help="the unitree back-end's network interface")
+    p.set_defaults(handler=cmd_run)
     return parser
 
 

@@ -113,13 +113,19 @@ def _to_numpy(tree: Any) -> Any:
     return np.asarray(tree, np.float32)
 
 
-def export_run(run: str | Path, out: str | Path, robot: str | None = None) -> dict[str, Any]:
+def export_run(
+    run: str | Path,
+    out: str | Path,
+    robot: str | None = None,
+    policy: str | Path | None = None,
+) -> dict[str, Any]:
     """Exports a run to a bundle and loads it back.
 
     Args:
         run: A language stage directory or a pipeline RUN_DIR.
         out: The bundle directory.
         robot: The robot (``--robot``): picks the shipped policy and the spec.
+        policy: A locomotion policy directory to bundle instead (``--policy``).
 
     Returns:
         A summary: the bundle's path, its manifest's source and robot, the
@@ -133,6 +139,11 @@ def export_run(run: str | Path, out: str | Path, robot: str | None = None) -> di
     from lovon_jax.train.pretrain import load_language_run
 
     parts = find_parts(run, robot)
+    if policy is not None:
+        policy_robot = locomotion_policy.load_policy(policy).robot
+        if robot is not None and policy_robot != robot:
+            raise ValueError(f"{policy} is a {policy_robot!r} policy but --robot is {robot!r}")
+        parts = dataclasses.replace(parts, policy=Path(policy), robot=parts.robot or policy_robot)
     language = load_language_run(parts.language)
     l2mm = language.params["l2mm"]
     if parts.navigation is not None:

@@ -1,0 +1,228 @@
+"""The ``sim`` back-end: the robot on plain MuJoCo (CPU), no MJX, no JAX.
+
+The bundle's locomotion policy (NumPy) walks the robot at its control rate
+(:class:`lovon_jax.runtime.mujoco_robot.MujocoRobot`); the scene's objects are
+boxes of their class's size, each in its class's colour
+(:func:`lovon_jax.perception.detectors.class_color`), so the colour detector
+finds them in the front camera's rendered pixels and the blur gate measures real
+frames. Objects are visual only (no collisions): the robot stops at them on the
+L2MM's success, as a real one would.
+
+A scene is a :class:`SimScene` (objects and the robot's start pose);
+:func:`task_scene` lays one out for a plan's targets when no held-out scene is
+given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from lovon_jax.perception.detectors import ProjectedObject, class_color
+from lovon_jax.runtime.locomotion_policy import LocomotionPolicy
+
+# Sizes (x, y, z extents, m) true to a few classes; others get DEFAULT_SIZE.
+CLASS_SIZES = {
+    "person": (0.3, 0.5, 1.7),
+    "chair": (0.45, 0.45, 0.9),
+    "couch": (0.9, 1.8, 0.85),
+    "backpack": (0.2, 0.3, 0.45),
+    "suitcase": (0.25, 0.45, 0.65),
+    "potted plant": (0.4, 0.4, 0.8),
+    "dog": (0.7, 0.3, 0.6),
+    "bench": (0.5, 1.5, 0.8),
+    "dining table": (0.9, 1.4, 0.75),
+    "tv": (0.15, 1.0, 0.6),
+    "refrigerator": (0.7, 0.7, 1.8),
+    "bicycle": (1.7, 0.5, 1.0),
+    "car": (4.5, 1.8, 1.5),
+}
+DEFAULT_SIZE = (0.4, 0.4, 0.6)
+OBJECT_PREFIX = "lovon_object_"
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneObject:
+    """A box standing on the floor (or on a support, ``base_height`` up).
+
+    Attributes:
+        name: Its class name.
+        cls: Its class index in the bundle's class list.
+        position: (x, y) of its centre, m.
+        size: (x, y, z) extents, m.
+        yaw: Its heading, rad.
+        base_height: Height of its bottom face, m.
+    """
+
+    name: str
+    cls: int
+    position: tuple[float, float]
+    size: tuple[float, float, float]
+    yaw: float = 0.0
+    base_height: float = 0.0
+
+    def corners(self) -> np.ndarray:
+        """The box's 8 corners in the world.  # [8, 3]"""
+        half = np.asarray(self.size) / 2.0
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        centre = np.array([*self.position, self.base_height + half[2]])
+        return centre + (signs * half) @ rot.T
+
+
+@dataclasses.dataclass(frozen=True)
+class SimScene:
+    """Objects and the robot's start pose (x m, y m, yaw rad)."""
+
+    objects: tuple[SceneObject, ...]
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+def object_size(name: str) -> tuple[float, float, float]:
+    return CLASS_SIZES.get(name, DEFAULT_SIZE)
+
+
+def task_scene(
+    targets: Sequence[str],
+    class_names: Sequence[str],
+    distance: float = 2.5,
+    seed: int = 0,
+) -> SimScene:
+    """One object per target, each ``distance`` from the last, in a new direction.
+
+    Every next target lies off to a side (60-150 degrees from the robot's heading
+    at the last target), so each sub-goal starts with a real search.
+    """
+    rng = np.random.default_rng(seed)
+    objects, x, y, heading = [], 0.0, 0.0, 0.0
+    for i, name in enumerate(targets):
+        turn = 0.0 if i == 0 else float(rng.uniform(1.0, 2.6)) * (1 if i % 2 else -1)
+        heading += turn
+        x, y = x + distance * math.cos(heading), y + distance * math.sin(heading)
+        objects.append(SceneObject(name, class_names.index(name), (x, y), object_size(name), heading))
+    return SimScene(tuple(objects))
+
+
+def scene_model(robot: str, scene: SimScene):
+    """The robot's MuJoCo model with the scene's objects added (``mujoco.MjModel``).
+
+    The objects are appended to the world body, so the robot's body, joint and
+    geom ids and its keyframes stay those of ``robots.load_model(robot)``.
+    """
+    from lovon_jax.runtime import mujoco_robot  # noqa: F401  (MUJOCO_GL before mujoco)
+    import mujoco
+
+    from lovon_jax import robots
+
+    spec = mujoco.MjSpec.from_file(str(robots.model_path(robot)))
+    for i, obj in enumerate(scene.objects):
+        name = f"{OBJECT_PREFIX}{i}"
+        spec.add_material(name=name, rgba=[*class_color(obj.cls), 1.0], specular=0.0, shininess=0.0)
+        half = [s / 2.0 for s in obj.size]
+        body = spec.worldbody.add_body(
+            name=name,
+            pos=[*obj.position, obj.base_height + half[2]],
+            quat=[math.cos(obj.yaw / 2), 0.0, 0.0, math.sin(obj.yaw / 2)],
+        )
+        body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, material=name,
+                      contype=0, conaffinity=0)  # fmt: skip
+    return spec.compile()
+
+
+def _yaw_quat(yaw: float) -> np.ndarray:
+    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ])  # fmt: skip
+
+
+class SimBackend:
+    """A MuJoCo robot in a scene, walked by the NumPy locomotion policy.
+
+    Attributes:
+        robot: The :class:`~lovon_jax.runtime.mujoco_robot.MujocoRobot`.
+        scene: The scene.
+        fallen: The robot has fallen since the reset.
+        state: The robot's last reported state.
+    """
+
+    name = "sim"
+
+    def __init__(
+        self,
+        robot: str,
+        policy: LocomotionPolicy | None = None,
+        scene: SimScene | None = None,
+        camera_size: tuple[int, int] = (320, 180),
+    ):
+        """Builds the scene and puts the robot at its start pose.
+
+        Raises:
+            BackendUnavailable: No locomotion policy (the bundle has none).
+        """
+        from lovon_jax.runtime.mujoco_robot import MujocoRobot, MujocoRobotConfig  # first:
+        import mujoco  # it picks MUJOCO_GL (headless EGL) before mujoco loads
+
+        from lovon_jax.runtime.backends.base import BackendUnavailable
+
+        if policy is None:
+            raise BackendUnavailable(
+                "the sim back-end needs a locomotion policy: export the bundle from a run "
+                "with one, or with --robot ROBOT when robots/ROBOT/policy/ is shipped"
+            )
+        self.scene = scene or SimScene(())
+        config = MujocoRobotConfig(camera_width=camera_size[0], camera_height=camera_size[1])
+        self.robot = MujocoRobot(robot, policy, config)
+        # The same robot in the scene's model (ids unchanged, see scene_model).
+        self.robot.model = scene_model(robot, self.scene)
+        self.robot.data = mujoco.MjData(self.robot.model)
+        self._camera_id = self.robot.model.camera(str(self.robot.spec.camera["name"])).id
+        self.camera_size = camera_size
+        home = self.robot.model.key("home").qpos.copy()
+        x, y, yaw = self.scene.start
+        home[0:2] = (x, y)
+        home[3:7] = _quat_mul(_yaw_quat(yaw), home[3:7])
+        self.state = self.robot.reset(qpos=home)
+        self.fallen = False
+
+    def send(self, command: np.ndarray) -> None:
+        self.robot.set_command(*(float(v) for v in command))
+
+    def stop(self) -> None:
+        self.robot.set_command(0.0, 0.0, 0.0)
+
+    def wait(self, dt: float) -> None:
+        for _ in range(max(1, round(dt / self.robot.control_dt))):
+            self.state = self.robot.step()
+            self.fallen = self.fallen or self.state.fallen
+
+    def now(self) -> float:
+        return float(self.robot.data.time)
+
+    def camera(self) -> SimBackend:
+        return self
+
+    def read(self) -> np.ndarray:
+        """The front camera's frame ([H, W, 3] uint8 RGB)."""
+        return self.robot.render()
+
+    def projection(self) -> tuple:
+        """What :class:`~lovon_jax.perception.detectors.ProjectionDetector` reads."""
+        data, model = self.robot.data, self.robot.model
+        objects = [ProjectedObject(o.cls, o.corners()) for o in self.scene.objects]
+        return (objects, data.cam_xpos[self._camera_id].copy(), data.cam_xmat[self._camera_id].copy(),
+                float(model.cam_fovy[self._camera_id]), *self.camera_size)  # fmt: skip
+
+    def close(self) -> None:
+        self.stop()
+        self.robot.close()
