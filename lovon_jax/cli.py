@@ -122,8 +122,6 @@ def cmd_eval_language(args) -> int:
 
 
 def cmd_eval_locomotion(args) -> int:
-    import dataclasses
-
     from lovon_jax.config import apply_overrides
     from lovon_jax.eval.locomotion import LocomotionEvalConfig, evaluate_locomotion
     from lovon_jax.eval.locomotion_report import markdown_report
@@ -135,7 +133,7 @@ def cmd_eval_locomotion(args) -> int:
     config = apply_overrides(config, args.set)
     results = evaluate_locomotion(args.run, args.out, config, args.robot)
     print(markdown_report(results))
-    print(f"wrote {results['out']} ({dataclasses.asdict(config)})", file=sys.stderr)
+    print(f"wrote {results['out']}", file=sys.stderr)
     return 0
 
 

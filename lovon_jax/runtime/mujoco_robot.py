@@ -38,27 +38,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Self
 
 import numpy as np
 
+from lovon_jax.runtime.headless import default_headless_gl
 
-def default_headless_gl() -> str | None:
-    """Sets MUJOCO_GL=egl on a display-less Linux before mujoco is imported.
-
-    Returns:
-        The MUJOCO_GL value in force (None: MuJoCo's default, GLFW).
-    """
-    headless = not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    if sys.platform.startswith("linux") and headless and "mujoco" not in sys.modules:
-        os.environ.setdefault("MUJOCO_GL", "egl")
-    return os.environ.get("MUJOCO_GL")
-
-
-default_headless_gl()
+default_headless_gl()  # before mujoco is imported
 
 import mujoco
 

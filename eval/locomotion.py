@@ -1,0 +1,478 @@
+"""Evaluation of a locomotion policy: many episodes batched in MJX, then a report.
+
+``lovon eval locomotion RUN`` runs ``episodes`` episodes of ``seconds`` each of
+the locomotion env (``envs/locomotion.py``, jax.vmap over episodes, the steps in
+one ``lax.scan``), driven by the policy's deterministic action
+(``policy_action(xp=jnp)``), with one random command per episode drawn from the
+robot's ranges (standing included, as in training), the run's domain
+randomisation, observation noise and pushes. Measured, after the first
+``settle_s`` of each episode and until a fall:
+
+    lin_vel_error_m_s      mean |v_xy - cmd_xy| (base frame), m/s
+    yaw_rate_error_rad_s   mean |w_z - cmd_wz|, rad/s
+    fall_rate              share of episodes that fell (tilt, height, body contact)
+    energy_per_m_J         sum over joints and steps of |tau . qdot| dt, divided by
+                           the distance walked (J/m); tau and qdot are those at the
+                           end of each control step (its last physics substep)
+
+Written to DIR (default: the stage's ``report/``): ``locomotion_eval.json``,
+``report.md``, ``tracking.png`` (commanded vs achieved velocity) and
+``locomotion.mp4`` (episode 0 replayed on plain MuJoCo with a tracking camera).
+"""
+
+from __future__ import annotations
+
+from lovon_jax.runtime.headless import default_headless_gl
+
+default_headless_gl()  # before the env imports mujoco: the video renders offscreen
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from lovon_jax.envs.locomotion import EnvConfig, LocomotionEnv, make_env
+from lovon_jax.eval.locomotion_report import (
+    PLOT_FILE,
+    TARGETS,
+    VIDEO_FILE,
+    markdown_report,
+    write_plot,
+    write_video,
+)
+
+from lovon_jax import config as config_lib
+from lovon_jax import robots
+from lovon_jax.runtime.locomotion_policy import (
+    META_FILE,
+    LocomotionPolicy,
+    PolicyFileError,
+    load_policy,
+    policy_action,
+)
+
+EVAL_FILE = "locomotion_eval.json"
+REPORT_FILE = "report.md"
+
+
+@dataclasses.dataclass(frozen=True)
+class LocomotionEvalConfig:
+    """How a locomotion policy is evaluated.
+
+    Attributes:
+        episodes: number of episodes (one random command each).
+        seconds: length of an episode, s (a whole number of control steps).
+        seed: seeds commands, physics factors, pushes and noise.
+        settle_s: the first seconds of an episode (accelerating from rest) are
+            left out of the tracking errors.
+        pushes: kick the base as the run's env config does (False: no pushes).
+        batch_size: episodes simulated at once (more are run in equal chunks).
+        video_seconds: length of the video, s (0: no video).
+        video_width, video_height: video size, pixels.
+        video_fps: frames per second of the video (a divisor of the control rate).
+    """
+
+    episodes: int = 128
+    seconds: float = 10.0
+    seed: int = 0
+    settle_s: float = 1.0
+    pushes: bool = True
+    batch_size: int = 1024
+    video_seconds: float = 5.0
+    video_width: int = 480
+    video_height: int = 270
+    video_fps: int = 25
+
+    def check(self) -> None:
+        """Raises ValueError naming a field that is out of range."""
+        if self.episodes < 1 or self.batch_size < 1:
+            raise ValueError(
+                f"episodes ({self.episodes}) and batch_size ({self.batch_size}) must be >= 1"
+            )
+        if not self.seconds > self.settle_s >= 0.0:
+            raise ValueError(
+                f"seconds ({self.seconds}) must exceed settle_s ({self.settle_s}) >= 0"
+            )
+        if self.video_seconds < 0.0 or self.video_fps < 1:
+            raise ValueError("video_seconds must be >= 0 and video_fps >= 1")
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicySource:
+    """Where a policy came from, and the env it was trained in.
+
+    Attributes:
+        policy_dir: the directory holding policy.json and policy.safetensors.
+        robot: the robot the policy drives.
+        env: the training run's EnvConfig (EnvConfig() for a bare policy).
+        default_out: where the report goes unless --out is given.
+    """
+
+    policy_dir: Path
+    robot: str
+    env: EnvConfig
+    default_out: Path
+
+
+def _read_run_config(run_dir: Path) -> dict[str, Any]:
+    path = run_dir / "config.json"
+    if not path.is_file():
+        return {}
+    try:
+        stored = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON ({err})") from err
+    if not isinstance(stored, dict):
+        raise ValueError(f"{path} must hold a JSON object")  # noqa: TRY004 (bad input)
+    return stored
+
+
+def _source_from_run(run_dir: Path, policy_dir: Path) -> PolicySource:
+    """A locomotion run directory: its policy and its config.json's env."""
+    if not (policy_dir / META_FILE).is_file():
+        raise FileNotFoundError(
+            f"{run_dir} has no policy/{META_FILE}: training has not finished "
+            "(run `lovon train locomotion` again to resume it)"
+        )
+    stored = _read_run_config(run_dir)
+    env = (
+        config_lib.from_dict(EnvConfig, stored["env"])
+        if "env" in stored
+        else EnvConfig()
+    )
+    robot = _policy_robot(policy_dir)
+    if stored.get("robot", robot) != robot:
+        raise PolicyFileError(
+            f"{run_dir}: config.json trains {stored['robot']!r} but the policy is for {robot!r}"
+        )
+    return PolicySource(policy_dir, robot, env, run_dir / "report")
+
+
+def _policy_robot(policy_dir: Path) -> str:
+    return load_policy(policy_dir).robot
+
+
+def find_policy(run: str | Path | None, robot: str | None = None) -> PolicySource:
+    """Resolves RUN (or --robot alone) to a policy and its training env.
+
+    Args:
+        run: a locomotion run directory (``policy/`` + ``config.json``), a
+            pipeline directory with a ``locomotion/`` stage, or a policy
+            directory; None: the policy shipped at ``robots/<robot>/policy``.
+        robot: the robot to evaluate; with ``run`` it must match the policy's.
+
+    Raises:
+        FileNotFoundError: nothing there, or a run that has not finished.
+        PolicyFileError: a corrupt policy, or one for another robot.
+        lovon_jax.robots.UnknownRobotError: an unknown robot name.
+        ValueError: neither run nor robot given.
+    """
+    if run is None:
+        if robot is None:
+            raise ValueError("give a locomotion RUN directory or --robot NAME")
+        policy_dir = robots.robot_dir(robot) / "policy"
+        if not (policy_dir / META_FILE).is_file():
+            raise FileNotFoundError(
+                f"no shipped policy for {robot} at {policy_dir}; train one with "
+                f"`lovon train locomotion --robot {robot}` and pass its RUN directory"
+            )
+        source = PolicySource(
+            policy_dir, robot, EnvConfig(), Path(f"locomotion-eval-{robot}")
+        )
+    else:
+        source = _resolve_path(Path(run))
+    if robot is not None:
+        robots.load_spec(robot)  # an unknown name is its own error
+    if robot is not None and source.robot != robot:
+        raise PolicyFileError(
+            f"{source.policy_dir} holds a policy for {source.robot!r}, not {robot!r}"
+        )
+    return source
+
+
+def _is_locomotion_run(directory: Path) -> bool:
+    if not directory.is_dir():
+        return False
+    stage = _read_run_config(directory).get("stage")
+    return (directory / "policy").is_dir() or stage == "locomotion"
+
+
+def _resolve_path(run: Path) -> PolicySource:
+    if not run.is_dir():
+        raise FileNotFoundError(f"{run}: no such directory")
+    if (run / META_FILE).is_file():  # a policy directory
+        if run.name == "policy" and (run.parent / "config.json").is_file():
+            return _source_from_run(run.parent, run)
+        return PolicySource(run, _policy_robot(run), EnvConfig(), run / "report")
+    for stage in (run, run / "locomotion"):
+        if _is_locomotion_run(stage):
+            return _source_from_run(stage, stage / "policy")
+    raise FileNotFoundError(
+        f"{run}: neither a locomotion run (policy/ + config.json), a pipeline "
+        "directory with a locomotion/ stage, nor a policy directory"
+    )
+
+
+# -- the batched rollout (MJX) --------------------------------------------------
+
+
+def eval_env_config(env: EnvConfig, config: LocomotionEvalConfig) -> EnvConfig:
+    """The training env, one command per episode of ``config.seconds``."""
+    return dataclasses.replace(
+        env,
+        episode_length_s=config.seconds,
+        command_resample_s=config.seconds,
+        push_max_speed=env.push_max_speed if config.pushes else 0.0,
+    )
+
+
+def make_rollout(env: LocomotionEnv, steps: int):
+    """``rollout(arrays, keys) -> trajectory``: a jitted batch of episodes.
+
+    ``arrays`` are the policy's (kernels, biases, obs_mean, obs_std) as jnp
+    arrays; ``keys`` [B] one PRNG key per episode. The trajectory is a dict of
+    per-step arrays [T, B, ...]: command, lin_vel_xy, yaw_rate, power (W),
+    xy (base position after the step, m), terminated, fall; plus xy0 [B, 2]
+    (at the reset) and qpos0 [T, nq] (episode 0, for the video).
+    """
+    lin, ang = env.layout.critic["base_lin_vel"], env.layout.critic["base_ang_vel"]
+
+    def rollout(arrays, keys):
+        kernels, biases, mean, std = arrays
+        policy = LocomotionPolicy(
+            kernels, biases, mean, std, {"action_size": env.action_size}
+        )
+        state = jax.vmap(env.reset)(keys)
+
+        def body(state, _):
+            action = policy_action(policy, state.obs["policy"], xp=jnp)
+            command = state.command
+            state = jax.vmap(env.step)(state, action)
+            critic, data = state.obs["critic"], state.data
+            power = jnp.abs(data.actuator_force * data.qvel[:, 6:]).sum(axis=-1)
+            record = {
+                "command": command,
+                "lin_vel_xy": critic[:, lin][:, :2],
+                "yaw_rate": critic[:, ang][:, 2],
+                "power": power,
+                "xy": data.qpos[:, :2],
+                "terminated": state.terminated,
+                "fall": state.metrics["env/fall"] > 0.0,
+                "qpos0": data.qpos[0],
+            }
+            return state, record
+
+        xy0 = state.data.qpos[:, :2]
+        _, trajectory = jax.lax.scan(body, state, None, length=steps)
+        return {**trajectory, "xy0": xy0}
+
+    return jax.jit(rollout)
+
+
+def run_episodes(
+    env: LocomotionEnv, policy: LocomotionPolicy, config: LocomotionEvalConfig
+) -> dict[str, np.ndarray]:
+    """All episodes, in equal chunks of at most batch_size; NumPy [T, N, ...]."""
+    steps = round(config.seconds / env.dt)
+    chunks = math.ceil(config.episodes / config.batch_size)
+    per_chunk = math.ceil(config.episodes / chunks)
+    keys = jax.random.split(jax.random.key(config.seed), chunks * per_chunk)
+    rollout = make_rollout(env, steps)
+    arrays = (
+        tuple(jnp.asarray(k) for k in policy.kernels),
+        tuple(jnp.asarray(b) for b in policy.biases),
+        jnp.asarray(policy.obs_mean),
+        jnp.asarray(policy.obs_std),
+    )
+    parts = [
+        jax.device_get(rollout(arrays, keys[i * per_chunk : (i + 1) * per_chunk]))
+        for i in range(chunks)
+    ]
+    out = {}
+    for name in parts[0]:
+        axis = 0 if name in ("xy0",) else 1
+        if name == "qpos0":
+            out[name] = np.asarray(parts[0][name])
+        else:
+            out[name] = np.concatenate([p[name] for p in parts], axis=axis)
+    n = config.episodes
+    return {
+        k: v if k == "qpos0" else (v[:n] if k == "xy0" else v[:, :n])
+        for k, v in out.items()
+    }
+
+
+# -- metrics (NumPy) --------------------------------------------------------------
+
+
+def _masked_mean(values: np.ndarray, mask: np.ndarray, axis=None) -> np.ndarray:
+    count = mask.sum(axis=axis)
+    total = np.where(mask, values, 0.0).sum(axis=axis)
+    return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def episode_masks(terminated: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """From ``terminated`` [T, N]: (alive, first_end), both [T, N] bool.
+
+    alive: steps before the episode's first termination (that step excluded);
+    first_end: the step of the first termination.
+    """
+    ended = np.cumsum(terminated, axis=0) > 0
+    ended_before = np.concatenate([np.zeros_like(ended[:1]), ended[:-1]])
+    return ~ended, terminated & ~ended_before
+
+
+def tracking_metrics(
+    trajectory: dict[str, np.ndarray], dt: float, settle_steps: int, mass: float
+) -> dict[str, Any]:
+    """The eval's figures from a trajectory of ``make_rollout`` (NumPy arrays).
+
+    Args:
+        trajectory: per-step arrays [T, N, ...] (see make_rollout).
+        dt: control period, s.
+        settle_steps: leading steps of each episode left out of the errors.
+        mass: the robot's nominal mass, kg (for the cost of transport).
+
+    Returns:
+        Aggregates (errors NaN where no step was tracked) and per-episode arrays
+        under "per_episode".
+    """
+    command = trajectory["command"]
+    alive, first_end = episode_masks(trajectory["terminated"])
+    tracked = alive.copy()
+    tracked[:settle_steps] = False
+    velocity_error = trajectory["lin_vel_xy"] - command[..., :2]
+    lin_error = np.linalg.norm(velocity_error, axis=-1)
+    yaw_error = np.abs(trajectory["yaw_rate"] - command[..., 2])
+    xy = np.concatenate([trajectory["xy0"][None], trajectory["xy"]])
+    distance = (np.linalg.norm(np.diff(xy, axis=0), axis=-1) * alive).sum(0)  # [N] m
+    energy = (trajectory["power"] * alive).sum(0) * dt  # [N] J
+    fell = (first_end & trajectory["fall"]).any(0)
+    diverged = (first_end & ~trajectory["fall"]).any(0)
+    total_distance = float(distance.sum())
+    per_episode = {
+        "command": command[0],
+        "achieved": np.stack(
+            [
+                _masked_mean(trajectory["lin_vel_xy"][..., 0], tracked, 0),
+                _masked_mean(trajectory["lin_vel_xy"][..., 1], tracked, 0),
+                _masked_mean(trajectory["yaw_rate"], tracked, 0),
+            ],
+            axis=-1,
+        ),
+        "fell": fell,
+        "distance_m": distance,
+    }
+    energy_per_m = (
+        float(energy.sum()) / total_distance if total_distance > 0 else math.nan
+    )
+    return {
+        "lin_vel_error_m_s": float(_masked_mean(lin_error, tracked)),
+        "vx_error_m_s": float(_masked_mean(np.abs(velocity_error[..., 0]), tracked)),
+        "vy_error_m_s": float(_masked_mean(np.abs(velocity_error[..., 1]), tracked)),
+        "yaw_rate_error_rad_s": float(_masked_mean(yaw_error, tracked)),
+        "fall_rate": float(fell.mean()),
+        "nonfinite_rate": float(diverged.mean()),
+        "energy_per_m_J": energy_per_m,
+        "cost_of_transport": energy_per_m / (9.81 * mass),
+        "distance_m_mean": float(distance.mean()),
+        "tracked_steps": int(tracked.sum()),
+        "standing_episodes": int((np.abs(command[0]).sum(-1) == 0.0).sum()),
+        "per_episode": per_episode,
+    }
+
+
+def _json_number(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def evaluate_locomotion(
+    run: str | Path | None,
+    out: str | Path | None = None,
+    config: LocomotionEvalConfig | None = None,
+    robot: str | None = None,
+) -> dict[str, Any]:
+    """Evaluates a locomotion policy and writes the report (see the module doc).
+
+    Args:
+        run: a locomotion run, a pipeline directory, a policy directory, or None
+            with ``robot`` for the shipped policy.
+        out: the report directory (default: the stage's report/).
+        config: episodes, length, seed and video settings.
+        robot: the robot (required without ``run``; checked against the policy).
+
+    Returns:
+        The results written to ``locomotion_eval.json``.
+    """
+    config = config or LocomotionEvalConfig()
+    config.check()
+    source = find_policy(run, robot)
+    policy = load_policy(source.policy_dir)
+    env = make_env(source.robot, eval_env_config(source.env, config))
+    _check_policy_env(policy, env)
+    out = Path(out) if out is not None else source.default_out
+    out.mkdir(parents=True, exist_ok=True)
+
+    trajectory = run_episodes(env, policy, config)
+    mass = float(robots.load_model(source.robot).body_mass.sum())  # kg
+    metrics = tracking_metrics(
+        trajectory, env.dt, round(config.settle_s / env.dt), mass
+    )
+    write_plot(out / PLOT_FILE, metrics, trajectory, env.dt, source.robot)
+    results = {
+        "robot": source.robot,
+        "policy": str(source.policy_dir),
+        "episodes": config.episodes,
+        "seconds": config.seconds,
+        "seed": config.seed,
+        "settle_s": config.settle_s,
+        "pushes": bool(env.config.push_max_speed > 0.0),
+        "push_interval_s": env.config.push_interval_s,
+        "push_max_speed": env.config.push_max_speed,
+        "control_dt": env.dt,
+        "metrics": {
+            k: _json_number(v) for k, v in metrics.items() if k != "per_episode"
+        },
+        "targets": TARGETS.get(source.robot, {}),
+        "plot": PLOT_FILE,
+        "video": None,
+        "env": config_lib.to_dict(env.config),
+    }
+    if config.video_seconds > 0.0:
+        results.update(
+            _try_video(out, source.robot, trajectory["qpos0"], env.dt, config)
+        )
+    (out / EVAL_FILE).write_text(json.dumps(results, indent=1) + "\n")
+    (out / REPORT_FILE).write_text(markdown_report(results))
+    return {**results, "out": str(out)}
+
+
+def _try_video(
+    out: Path, robot: str, qpos: np.ndarray, dt: float, config: LocomotionEvalConfig
+) -> dict[str, Any]:
+    """The video, or the reason there is none (a machine without OpenGL)."""
+    try:
+        steps = round(config.video_seconds / dt)
+        size = (config.video_width, config.video_height)
+        frames = write_video(
+            out / VIDEO_FILE, robot, qpos[:steps], dt, config.video_fps, size
+        )
+    except RuntimeError as err:  # RenderError: no OpenGL here
+        return {"video": None, "video_error": str(err)}
+    return {"video": VIDEO_FILE, "video_frames": frames}
+
+
+def _check_policy_env(policy: LocomotionPolicy, env: LocomotionEnv) -> None:
+    from lovon_jax.runtime.mujoco_robot import check_policy_fits
+
+    check_policy_fits(policy, env.spec)
+    if abs(float(policy.meta.get("control_dt", env.dt)) - env.dt) > 1e-9:
+        raise PolicyFileError(
+            f"the policy acts every {policy.meta['control_dt']} s but the env every {env.dt} s"
+        )
