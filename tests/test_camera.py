@@ -9,7 +9,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-
 from lovon_jax.envs import camera as cam
 
 MOUNT = cam.camera_mount("go2")
@@ -89,7 +88,7 @@ def test_confidence_falls_with_distance_and_motion_and_range_is_a_hard_limit() -
     config = dataclasses.replace(cam.CameraConfig(), false_prob=0.0)
     near, far = _detect_many(config, 1.5), _detect_many(config, 6.0)
     turning = _detect_many(config, 1.5, yaw_rate=1.0)
-    hit = lambda d: d[:, 0] == 56  # noqa: E731
+    hit = lambda d: d[:, 0] == 56
     assert hit(near).mean() > hit(far).mean() > 0.5
     assert near[hit(near), 1].mean() > far[hit(far), 1].mean()
     assert near[hit(near), 1].mean() > turning[hit(turning), 1].mean() + 0.15

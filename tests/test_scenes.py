@@ -7,12 +7,12 @@ import dataclasses
 
 import numpy as np
 import pytest
-
-from lovon_jax import text
 from lovon_jax.envs import camera as cam
 from lovon_jax.envs import scenes
 from lovon_jax.envs.scenes_geometry import check_target
 from lovon_jax.envs.scenes_layout import CLASS_SIZES, FURNITURE_SIZES, SUPPORTS
+
+from lovon_jax import text
 from lovon_jax.vocab import load_vocabulary
 
 VOCAB = load_vocabulary()
@@ -53,7 +53,7 @@ def test_objects_have_their_class_size_and_small_ones_stand_on_furniture(both_sp
     on_support = 0
     for i, info in enumerate(infos):
         for j, name in enumerate(info.object_names):
-            w, d, h, where = CLASS_SIZES[name]
+            w, d, h, _ = CLASS_SIZES[name]
             np.testing.assert_allclose(2 * batch.object_half[i, j], [w, d, h], rtol=1e-5)
             bottom = batch.object_pos[i, j, 2] - batch.object_half[i, j, 2]
             if where == "floor":
@@ -97,7 +97,7 @@ def _hand_scene(objects, walls=()):
     yaw = np.zeros(no, np.float32)
     cls = np.full(no, -1, np.int32)
     for k, (name, centre, angle) in enumerate(objects):
-        w, d, h, where = CLASS_SIZES[name]
+        w, d, h, _ = CLASS_SIZES[name]
         pos[k], half[k], yaw[k] = centre, (w / 2, d / 2, h / 2), angle
         cls[k] = VOCAB.class_names.index(name)
     n = len(objects)
