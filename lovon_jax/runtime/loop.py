@@ -17,7 +17,9 @@ before the loop returns or raises.
 The summary (``DIR/summary.json``) has DESIGN.md's keys ``task, robot, backend,
 success, steps, subgoals: [{instruction, object, success, steps, time_s}]`` and
 also ``planner``, ``stop_reason``, ``hold_steps``, ``invalid_detections``,
-``fallen`` and ``step_ms`` (the loop's own compute per step, median and p99).
+``fallen`` and ``step_ms`` (the loop's own compute per step, median and p99:
+perception, IOE, L2MM, executor and limiter; not the camera's read or render,
+not the back-end's physics).
 """
 
 from __future__ import annotations
@@ -224,8 +226,8 @@ class TaskLoop:
         return None
 
     def _step(self, now: float, watchdog: Watchdog) -> str | None:
-        started = time.perf_counter()
         frame = self.camera.read()
+        started = time.perf_counter()  # the loop's own compute, not the camera's
         watchdog.frame(now, frame is not None)
         if frame is not None:
             self.last_perceived, valid = self._perceive(frame)
