@@ -44,6 +44,7 @@ from lovon_jax.eval.locomotion_report import (
     write_plot,
     write_video,
 )
+from lovon_jax.train.locomotion import find_locomotion_dir, load_locomotion_config
 
 from lovon_jax import config as config_lib
 from lovon_jax import robots
@@ -74,6 +75,9 @@ class LocomotionEvalConfig:
         video_seconds: length of the video, s (0: no video).
         video_width, video_height: video size, pixels.
         video_fps: frames per second of the video (a divisor of the control rate).
+        fast_compile: compile the rollout without XLA's backend optimisations
+            (a quarter less compile time on the CPU, slower steps: for tests and
+            short CPU evals).
     """
 
     episodes: int = 128
@@ -86,6 +90,7 @@ class LocomotionEvalConfig:
     video_width: int = 480
     video_height: int = 270
     video_fps: int = 25
+    fast_compile: bool = False
 
     def check(self) -> None:
         """Raises ValueError naming a field that is out of range."""
@@ -118,42 +123,21 @@ class PolicySource:
     default_out: Path
 
 
-def _read_run_config(run_dir: Path) -> dict[str, Any]:
-    path = run_dir / "config.json"
-    if not path.is_file():
-        return {}
-    try:
-        stored = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path} is not valid JSON ({err})") from err
-    if not isinstance(stored, dict):
-        raise ValueError(f"{path} must hold a JSON object")  # noqa: TRY004 (bad input)
-    return stored
+def _source_from_run(run: Path) -> PolicySource:
+    """A locomotion stage (or a pipeline holding one): its policy and training env.
 
-
-def _source_from_run(run_dir: Path, policy_dir: Path) -> PolicySource:
-    """A locomotion run directory: its policy and its config.json's env."""
-    if not (policy_dir / META_FILE).is_file():
-        raise FileNotFoundError(
-            f"{run_dir} has no policy/{META_FILE}: training has not finished "
-            "(run `lovon train locomotion` again to resume it)"
-        )
-    stored = _read_run_config(run_dir)
-    env = (
-        config_lib.from_dict(EnvConfig, stored["env"])
-        if "env" in stored
-        else EnvConfig()
-    )
-    robot = _policy_robot(policy_dir)
-    if stored.get("robot", robot) != robot:
+    Raises:
+        FileNotFoundError: not a locomotion run, or one without a policy yet.
+        PolicyFileError: a policy for another robot than the run trained.
+    """
+    stage = find_locomotion_dir(run)
+    robot, config = load_locomotion_config(stage)
+    policy_robot = load_policy(stage / "policy").robot
+    if policy_robot != robot:
         raise PolicyFileError(
-            f"{run_dir}: config.json trains {stored['robot']!r} but the policy is for {robot!r}"
+            f"{stage}: config.json trains {robot!r} but policy/ drives {policy_robot!r}"
         )
-    return PolicySource(policy_dir, robot, env, run_dir / "report")
-
-
-def _policy_robot(policy_dir: Path) -> str:
-    return load_policy(policy_dir).robot
+    return PolicySource(stage / "policy", robot, config.env, stage / "report")
 
 
 def find_policy(run: str | Path | None, robot: str | None = None) -> PolicySource:
@@ -194,27 +178,15 @@ def find_policy(run: str | Path | None, robot: str | None = None) -> PolicySourc
     return source
 
 
-def _is_locomotion_run(directory: Path) -> bool:
-    if not directory.is_dir():
-        return False
-    stage = _read_run_config(directory).get("stage")
-    return (directory / "policy").is_dir() or stage == "locomotion"
-
-
 def _resolve_path(run: Path) -> PolicySource:
     if not run.is_dir():
         raise FileNotFoundError(f"{run}: no such directory")
-    if (run / META_FILE).is_file():  # a policy directory
-        if run.name == "policy" and (run.parent / "config.json").is_file():
-            return _source_from_run(run.parent, run)
-        return PolicySource(run, _policy_robot(run), EnvConfig(), run / "report")
-    for stage in (run, run / "locomotion"):
-        if _is_locomotion_run(stage):
-            return _source_from_run(stage, stage / "policy")
-    raise FileNotFoundError(
-        f"{run}: neither a locomotion run (policy/ + config.json), a pipeline "
-        "directory with a locomotion/ stage, nor a policy directory"
-    )
+    if not (run / META_FILE).is_file():
+        return _source_from_run(run)
+    if run.name == "policy" and (run.parent / "config.json").is_file():
+        return _source_from_run(run.parent)  # a run's policy/
+    robot = load_policy(run).robot
+    return PolicySource(run, robot, EnvConfig(), run / "report")
 
 
 # -- the batched rollout (MJX) --------------------------------------------------
@@ -230,7 +202,7 @@ def eval_env_config(env: EnvConfig, config: LocomotionEvalConfig) -> EnvConfig:
     )
 
 
-def make_rollout(env: LocomotionEnv, steps: int):
+def make_rollout(env: LocomotionEnv, steps: int, fast_compile: bool = False):
     """``rollout(arrays, keys) -> trajectory``: a jitted batch of episodes.
 
     ``arrays`` are the policy's (kernels, biases, obs_mean, obs_std) as jnp
@@ -270,7 +242,8 @@ def make_rollout(env: LocomotionEnv, steps: int):
         _, trajectory = jax.lax.scan(body, state, None, length=steps)
         return {**trajectory, "xy0": xy0}
 
-    return jax.jit(rollout)
+    options = {"xla_backend_optimization_level": 0} if fast_compile else None
+    return jax.jit(rollout, compiler_options=options)
 
 
 def run_episodes(
@@ -281,7 +254,7 @@ def run_episodes(
     chunks = math.ceil(config.episodes / config.batch_size)
     per_chunk = math.ceil(config.episodes / chunks)
     keys = jax.random.split(jax.random.key(config.seed), chunks * per_chunk)
-    rollout = make_rollout(env, steps)
+    rollout = make_rollout(env, steps, config.fast_compile)
     arrays = (
         tuple(jnp.asarray(k) for k in policy.kernels),
         tuple(jnp.asarray(b) for b in policy.biases),

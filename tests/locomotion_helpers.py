@@ -6,12 +6,13 @@ weights saved in the real file format (the metrics are still computed for real).
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
-from lovon_jax.runtime.locomotion_policy import save_policy
 
 from lovon_jax import robots
+from lovon_jax.runtime.locomotion_policy import save_policy
 
 
 def policy_meta(robot: str) -> dict:
@@ -40,7 +41,8 @@ def save_random_policy(
     obs_size, nu = 9 + 3 * spec.num_joints, spec.num_joints
     sizes = [obs_size, *hidden_sizes, 2 * nu]
     kernels = [
-        gain * rng.normal(size=(a, b)) / np.sqrt(a) for a, b in zip(sizes, sizes[1:])
+        gain * rng.normal(size=(a, b)) / np.sqrt(a)
+        for a, b in itertools.pairwise(sizes)
     ]
     biases = [np.zeros(b) for b in sizes[1:]]
     mean, std = np.zeros(obs_size), np.ones(obs_size)
