@@ -1,0 +1,96 @@
+"""`lovon train locomotion`: the test preset on MJX, cut and resumed, and its policy files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from lovon_jax import cli
+from lovon_jax.config import ConfigError, apply_overrides
+from lovon_jax.runtime.locomotion_policy import PolicyFileError, load_policy, policy_action
+from lovon_jax.train.locomotion import find_locomotion_dir, load_locomotion_config, train_locomotion
+from lovon_jax.train.presets import locomotion_preset
+
+
+@pytest.fixture(scope="module")
+def cut_and_resumed(tmp_path_factory) -> tuple[Path, dict, dict]:
+    """The test preset (2 calls) stopped after its first call, then resumed."""
+    out = tmp_path_factory.mktemp("locomotion") / "run"
+    config = locomotion_preset("test", "go2")
+    first = train_locomotion(config, "go2", out, progress=False, max_seconds=0.0)
+    second = train_locomotion(config, "go2", out, progress=False)
+    return out, first, second
+
+
+def test_cut_run_resumes_to_the_full_schedule(cut_and_resumed) -> None:
+    out, first, second = cut_and_resumed
+    config = locomotion_preset("test", "go2").ppo
+    assert not first["finished"] and first["env_steps"] == config.steps_per_call
+    assert second["finished"] and second["env_steps"] == config.num_calls * config.steps_per_call
+    records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["call"] for r in records] == list(range(config.num_calls))
+    assert all(np.isfinite(r["loss/total_loss"]) for r in records)
+    for name in ("config.json", "summary.json", "checkpoints", "tb", "policy"):
+        assert (out / name).exists(), name
+
+
+def test_saved_policy_acts_like_the_trained_network(cut_and_resumed) -> None:
+    out = cut_and_resumed[0]
+    policy = load_policy(out / "policy")
+    assert policy.robot == "go2" and policy.action_size == 12 and policy.observation_size == 45
+    obs = np.random.default_rng(0).normal(size=(4, 45)).astype(np.float32)
+    numpy_action = policy_action(policy, obs)
+    jax_action = policy_action(policy.as_arrays(jnp.asarray), jnp.asarray(obs), xp=jnp)
+    np.testing.assert_allclose(numpy_action, np.asarray(jax_action), atol=1e-5)
+    assert np.all(np.abs(numpy_action) <= 1.0)
+    robot, config = load_locomotion_config(out)
+    assert robot == "go2" and config == locomotion_preset("test", "go2")
+    assert find_locomotion_dir(out) == out
+
+
+def test_corrupt_policy_file_is_detected(cut_and_resumed, tmp_path: Path) -> None:
+    import shutil
+
+    copy = tmp_path / "policy"
+    shutil.copytree(cut_and_resumed[0] / "policy", copy)
+    blob = bytearray((copy / "policy.safetensors").read_bytes())
+    blob[-3] ^= 0xFF
+    (copy / "policy.safetensors").write_bytes(bytes(blob))
+    with pytest.raises(PolicyFileError, match="checksum"):
+        load_policy(copy)
+    (copy / "policy.json").write_text("{not json")
+    with pytest.raises(PolicyFileError, match="JSON"):
+        load_policy(copy)
+
+
+def test_resuming_with_another_config_is_refused(cut_and_resumed) -> None:
+    out = cut_and_resumed[0]
+    other = apply_overrides(locomotion_preset("test", "go2"), ["ppo.learning_rate=0.1"])
+    with pytest.raises(ConfigError, match="another robot or config"):
+        train_locomotion(other, "go2", out, progress=False)
+
+
+def test_cli_rejects_bad_input(tmp_path: Path, capsys) -> None:
+    assert cli.main(["train", "locomotion", "--preset", "test", "--robot", "go3",
+                     "--out", str(tmp_path / "a")]) == 2  # fmt: skip
+    assert "unknown robot 'go3'" in capsys.readouterr().err
+    assert cli.main(["train", "locomotion", "--preset", "huge", "--robot", "go2",
+                     "--out", str(tmp_path / "b")]) == 2  # fmt: skip
+    assert "unknown preset" in capsys.readouterr().err
+    assert cli.main(["train", "locomotion", "--preset", "test", "--robot", "go2",
+                     "--out", str(tmp_path / "c"), "--set", "ppo.num_minibatches=3"]) == 2  # fmt: skip
+    assert "not divisible" in capsys.readouterr().err
+    with pytest.raises(FileNotFoundError, match="neither a locomotion run"):
+        find_locomotion_dir(tmp_path)
+
+
+def test_presets_fit_the_devices() -> None:
+    for name in ("test", "cpu", "gpu", "paper"):
+        for robot in ("go2", "b2", "h1_2"):
+            locomotion_preset(name, robot).ppo.check(jax.device_count())
+    assert locomotion_preset("gpu", "h1_2").ppo.num_timesteps > locomotion_preset("gpu", "go2").ppo.num_timesteps

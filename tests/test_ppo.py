@@ -1,0 +1,157 @@
+"""The PPO trainer loop on a small pure-JAX env (no physics): it must learn, and split
+its envs over two devices."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from flax import struct
+
+from lovon_jax.config import ConfigError
+from lovon_jax.train import ppo
+from lovon_jax.train.pretrain import make_mesh
+
+EPISODE_STEPS = 16
+
+
+@struct.dataclass
+class ReachState:
+    """A point that should move to a target: obs = target - position."""
+
+    position: jax.Array
+    target: jax.Array
+    steps: jax.Array
+    key: jax.Array
+    obs: dict
+    final_obs: dict
+    reward: jax.Array
+    terminated: jax.Array
+    truncated: jax.Array
+    metrics: dict
+
+
+def _obs(position, target):
+    offset = target - position
+    return {"policy": offset, "critic": offset}
+
+
+def reach_reset(key):
+    key, key_pos, key_target = jax.random.split(key, 3)
+    position = jax.random.uniform(key_pos, (2,), minval=-1, maxval=1)
+    target = jax.random.uniform(key_target, (2,), minval=-1, maxval=1)
+    obs = _obs(position, target)
+    zero = jnp.zeros(())
+    return ReachState(position, target, jnp.zeros((), jnp.int32), key, obs, obs, zero,
+                      jnp.zeros((), bool), jnp.zeros((), bool), {"env/distance": zero})  # fmt: skip
+
+
+def reach_step(state, action):
+    position = state.position + 0.2 * action
+    distance = jnp.linalg.norm(state.target - position)
+    steps = state.steps + 1
+    obs = _obs(position, state.target)
+    truncated = steps >= EPISODE_STEPS
+    stepped = state.replace(position=position, steps=steps, obs=obs, final_obs=obs,
+                            reward=-distance, truncated=truncated,
+                            metrics={"env/distance": distance})  # fmt: skip
+    key, key_reset = jax.random.split(state.key)
+    fresh = reach_reset(key_reset)
+    merged = jax.tree.map(lambda a, b: jnp.where(truncated, a, b), fresh, stepped.replace(key=key))
+    return merged.replace(final_obs=obs, reward=-distance, truncated=truncated,
+                          metrics=stepped.metrics)  # fmt: skip
+
+
+REACH = ppo.EnvFunctions(reset=jax.vmap(reach_reset), step=jax.vmap(reach_step))
+REACH_OBS = {"policy": (2,), "critic": (2,)}
+CONFIG = ppo.PPOConfig(num_envs=64, unroll_length=16, num_minibatches=4, num_updates_per_batch=4,
+                       learning_rate=3e-3, entropy_cost=1e-3, discounting=0.9,
+                       iterations_per_call=10, policy_hidden=(32, 32), value_hidden=(32, 32))  # fmt: skip
+
+
+def train_reach(config: ppo.PPOConfig, calls: int, devices=None):
+    mesh = make_mesh(devices)
+    networks = ppo.make_networks(config, REACH_OBS, 2)
+    optimizer = ppo.make_optimizer(config)
+    state = ppo.init_training_state(config, networks, REACH_OBS, optimizer)
+    state = jax.device_put(state, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
+    env_state, tracker = ppo.start_envs(REACH, jax.random.PRNGKey(1), config.num_envs, mesh)
+    call = ppo.make_train_call(REACH, networks, optimizer, config, mesh)
+    history = []
+    for _ in range(calls):
+        state, env_state, tracker, metrics = call(state, env_state, tracker)
+        history.append(ppo.summarize(metrics))
+    return state, env_state, history
+
+
+@pytest.fixture(scope="module")
+def reach_training():
+    return train_reach(CONFIG, calls=4)
+
+
+def test_ppo_learns_to_reach(reach_training) -> None:
+    state, _, history = reach_training
+    first, last = history[0]["env/distance"], history[-1]["env/distance"]
+    # A random policy keeps the point about as far as it started (~0.8); PPO halves it.
+    assert last < 0.5 * first, (first, last)
+    assert int(state.iteration) == 4 * CONFIG.iterations_per_call
+    assert float(state.env_steps) == 4 * CONFIG.steps_per_call
+    assert history[-1]["episode/finished"] > 0
+    assert history[-1]["episode/length"] == EPISODE_STEPS
+
+
+def test_exported_mlp_is_the_brax_policy_mode(reach_training) -> None:
+    from brax.training.agents.ppo import networks as ppo_networks
+
+    from lovon_jax.runtime.locomotion_policy import LocomotionPolicy, policy_action
+
+    state = reach_training[0]
+    networks = ppo.make_networks(CONFIG, REACH_OBS, 2)
+    params = (state.params.normalizer, state.params.policy, state.params.value)
+    brax_policy = ppo_networks.make_inference_fn(networks)(params, deterministic=True)
+    obs = np.random.default_rng(0).normal(size=(32, 2)).astype(np.float32)
+    expected, _ = brax_policy({"policy": obs, "critic": obs}, jax.random.PRNGKey(0))
+    kernels, biases = ppo.policy_mlp_arrays(jax.device_get(state.params.policy))
+    normalizer = jax.device_get(state.params.normalizer)
+    exported = LocomotionPolicy(tuple(kernels), tuple(biases), np.asarray(normalizer.mean["policy"]),
+                                np.asarray(normalizer.std["policy"]), {"action_size": 2})  # fmt: skip
+    np.testing.assert_allclose(policy_action(exported, obs), np.asarray(expected), atol=1e-5)
+
+
+def test_config_sizes_are_checked() -> None:
+    with pytest.raises(ConfigError, match="num_minibatches"):
+        ppo.PPOConfig(num_envs=10, num_minibatches=4).check(1)
+    with pytest.raises(ConfigError, match="2 devices"):
+        ppo.PPOConfig(num_envs=9, num_minibatches=3).check(2)
+
+
+TWO_DEVICE_SCRIPT = """
+import json, sys, jax, numpy as np
+sys.path.insert(0, sys.argv[1])
+import test_ppo as t
+config = t.CONFIG.__class__(**{**t.CONFIG.__dict__, "iterations_per_call": 2})
+one = t.train_reach(config, calls=1, devices=jax.devices()[:1])
+two = t.train_reach(config, calls=1, devices=jax.devices())
+shards = [s.data.shape for s in two[1].position.addressable_shards]
+diff = max(float(np.max(np.abs(a - b)) / (np.max(np.abs(a)) + 1e-6)) for a, b in zip(
+    jax.tree.leaves(jax.device_get(one[0].params)), jax.tree.leaves(jax.device_get(two[0].params))))
+print(json.dumps({"devices": jax.device_count(), "shards": shards, "diff": diff}))
+"""
+
+
+def test_envs_split_over_two_cpu_devices() -> None:
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    tests_dir = os.path.dirname(__file__)
+    result = subprocess.run([sys.executable, "-c", TWO_DEVICE_SCRIPT, tests_dir], env=env,
+                            capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stderr[-3000:]
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    assert report["devices"] == 2
+    assert report["shards"] == [[CONFIG.num_envs // 2, 2]] * 2  # each device steps half the envs
+    assert report["diff"] < 1e-5  # the same training as on one device, up to reduction order
