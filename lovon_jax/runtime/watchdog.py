@@ -61,12 +61,12 @@ class Watchdog:
             self.last_detection = now
 
     def stalled(self, now: float) -> str | None:
-        """Why the robot must hold still now (``"frames"``/``"detections"``), or None."""
-        if now - self.last_frame > self.config.frame_timeout_s:
-            return "frames"
-        if now - self.last_detection > self.config.detection_timeout_s:
-            return "detections"
-        return None
+        """Why the robot must hold still now (``"frames"``/``"detections"``, the
+        longer stall first), or None."""
+        stalls = [(now - self.last_frame, "frames", self.config.frame_timeout_s),
+                  (now - self.last_detection, "detections", self.config.detection_timeout_s)]  # fmt: skip
+        over = [(age, name) for age, name, limit in stalls if age > limit]
+        return max(over)[1] if over else None
 
     def expired(self, now: float) -> bool:
         """A stall has lasted ``abort_after_s``: the run ends."""
