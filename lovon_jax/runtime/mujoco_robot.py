@@ -24,8 +24,8 @@ Safe handling of bad input (documented, tested):
     non-finite entry stops the robot (0, 0, 0);
   * an action's non-finite entries are replaced by 0 (hold the default pose for
     that joint) and counted in ``RobotState.nonfinite_actions``;
-  * a diverging simulation (MuJoCo's bad-qacc warning, which makes it reset the
-    data on its own) is reported as ``diverged`` and ``fallen``.
+  * a diverging simulation (MuJoCo warns of a bad qpos, qvel or qacc and resets the
+    data itself) is reported as ``diverged`` and ``fallen``.
 
 Headless rendering: MuJoCo picks its OpenGL back-end from ``MUJOCO_GL`` when it
 is first imported. On Linux without a display this module sets ``MUJOCO_GL=egl``
