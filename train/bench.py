@@ -99,12 +99,15 @@ def bench_language(overrides: list[str], chunks: int = 5) -> dict:
 
 
 def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
-    """Batch-1 latency of the NumPy runtime's L2MM step and IOE on this CPU.
+    """Batch-1 latency of the NumPy runtime's L2MM step, IOE and locomotion policy on
+    this CPU, and of the whole ``lovon run`` loop on the sim back-end.
 
     Parameters are random (the latency does not depend on their values) at the
     ``reference`` and ``base`` sizes; one BLAS thread, as on the robot.
     """
     import dataclasses
+
+    from lovon_jax.runtime import mujoco_robot  # noqa: F401  (headless GL before mujoco loads)
 
     import jax
     import numpy as np
@@ -138,7 +141,57 @@ def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
         times.append((time.perf_counter() - started) * 1e3)
     results["ioe_median_ms"] = round(float(np.median(times)), 3)
     results["ioe_p99_ms"] = round(float(np.quantile(times, 0.99)), 3)
+    results.update(_bench_policy_and_loop(params, shapes, tokenizer, vocab))
     return results
+
+
+def _bench_policy_and_loop(params, shapes, tokenizer, vocab, steps: int = 200) -> dict:
+    """Batch-1 latency of the NumPy locomotion policy (PPO's default 512-256-128 MLP,
+    random weights) and of ``lovon run --backend sim`` per step on Go2: the loop's own
+    compute (blur gate, colour detector, smoother, L2MM, executor, limiter), the
+    front camera's offscreen render, and the whole step with 5 physics steps."""
+    import numpy as np
+
+    from lovon_jax import robots
+    from lovon_jax.runtime import bundle as bundle_lib
+    from lovon_jax.runtime.locomotion_policy import load_policy, policy_action, save_policy
+    from lovon_jax.runtime.session import RunOptions, run_session
+
+    spec = robots.load_spec("go2")
+    obs, nu, rng = 9 + 3 * spec.num_joints, spec.num_joints, np.random.default_rng(0)
+    sizes = (obs, 512, 256, 128, 2 * nu)
+    kernels = [rng.normal(0, 1 / np.sqrt(a), (a, b)).astype(np.float32) for a, b in zip(sizes, sizes[1:])]
+    biases = [np.zeros(b, np.float32) for b in sizes[1:]]
+    meta = {"robot": "go2", "control_dt": spec.control_dt, "action_scale": list(spec.action_scale),
+            "default_pose": list(spec.default_pose)}  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        save_policy(f"{tmp}/policy", kernels, biases, np.zeros(obs, np.float32), np.ones(obs, np.float32), meta)
+        policy = load_policy(f"{tmp}/policy")
+        x = rng.normal(0, 1, (1, obs)).astype(np.float32)
+        times = []
+        for i in range(2050):
+            started = time.perf_counter()
+            policy_action(policy, x)
+            if i >= 50:
+                times.append((time.perf_counter() - started) * 1e3)
+        bundle_lib.write_bundle(f"{tmp}/bundle", l2mm_params=params[0], ioe_params=params[1],
+                                l2mm_shape=shapes[0], ioe_shape=shapes[1], tokenizer=tokenizer,
+                                vocab=vocab, config={}, robot_spec=spec.to_dict(),
+                                policy_dir=f"{tmp}/policy")  # fmt: skip
+        task = "find the person at 0.5 m/s and follow them"  # following: runs all steps
+        started = time.perf_counter()
+        summary, _ = run_session(RunOptions(f"{tmp}/bundle", "sim", task, max_steps=steps))
+        wall = (time.perf_counter() - started) * 1e3 / max(summary["steps"], 1)
+    return {
+        "policy_median_ms": round(float(np.median(times)), 4),
+        "policy_p99_ms": round(float(np.quantile(times, 0.99)), 4),
+        "loop_sim_steps": summary["steps"],
+        "loop_stop_reason": summary["stop_reason"],
+        "loop_compute_median_ms": summary["step_ms"]["median"],
+        "loop_compute_p99_ms": summary["step_ms"]["p99"],
+        "loop_render_median_ms": summary["frame_ms"]["median"],
+        "loop_wall_per_step_ms": round(wall, 2),
+    }
 
 
 def bench_locomotion(overrides: list[str], calls: int = 3) -> dict:

@@ -19,7 +19,7 @@ success, steps, subgoals: [{instruction, object, success, steps, time_s}]`` and
 also ``planner``, ``stop_reason``, ``hold_steps``, ``invalid_detections``,
 ``fallen`` and ``step_ms`` (the loop's own compute per step, median and p99:
 perception, IOE, L2MM, executor and limiter; not the camera's read or render,
-not the back-end's physics).
+not the back-end's physics) and ``frame_ms`` (the camera's read: the sim's render).
 """
 
 from __future__ import annotations
@@ -143,6 +143,7 @@ class TaskLoop:
         self.commands: list[np.ndarray] = []
         self.invalid_detections = 0
         self.step_times: list[float] = []
+        self.frame_times: list[float] = []
 
     # -- sub-goals ------------------------------------------------------------------
 
@@ -226,8 +227,10 @@ class TaskLoop:
         return None
 
     def _step(self, now: float, watchdog: Watchdog) -> str | None:
+        read_started = time.perf_counter()
         frame = self.camera.read()
         started = time.perf_counter()  # the loop's own compute, not the camera's
+        self.frame_times.append(started - read_started)
         watchdog.frame(now, frame is not None)
         if frame is not None:
             self.last_perceived, valid = self._perceive(frame)
@@ -283,6 +286,7 @@ class TaskLoop:
 
     def _summary(self, task: str, steps: int, reason: str, holds: int) -> dict[str, Any]:
         times = np.array(self.step_times or [0.0]) * 1e3
+        frame_times = np.array(self.frame_times or [0.0]) * 1e3
         return {
             "task": task,
             "robot": self.robot,
@@ -297,6 +301,8 @@ class TaskLoop:
             "fallen": bool(getattr(self.backend, "fallen", False)),
             "step_ms": {"median": round(float(np.median(times)), 3),
                         "p99": round(float(np.percentile(times, 99)), 3)},  # fmt: skip
+            "frame_ms": {"median": round(float(np.median(frame_times)), 3),
+                         "p99": round(float(np.percentile(frame_times, 99)), 3)},  # fmt: skip
         }
 
 
