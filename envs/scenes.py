@@ -17,7 +17,7 @@ class thresholds (width AND height, :func:`best_view`, with the camera of
 sits 0.37 m above the floor, never its target.
 
 Scenarios (DESIGN.md): ``static`` (one sub-goal), ``multigoal`` (2 to K),
-``moving`` (follow a person walking a closed path at 0.3-1.0 m/s), ``displaced``
+``moving`` (follow a person walking a path there and back at 0.3-1.0 m/s), ``displaced``
 (the target is moved to another feasible place mid-episode), ``pushed`` (the robot
 is kicked).
 """
@@ -35,7 +35,13 @@ from lovon_jax import rules, text
 from lovon_jax.vocab import Vocabulary
 
 from . import camera as cam
-from .scenes_geometry import check_target, occupancy_grid, segment_free, walking_path  # noqa: F401
+from .scenes_geometry import (
+    check_target,
+    occupancy_grid,
+    segment_free,
+    view_check,
+    walking_path,
+)
 from .scenes_layout import (  # noqa: F401
     CLASS_SIZES,
     FAMILIES,
@@ -72,7 +78,7 @@ class SceneConfig:
         view_range: the feasibility search looks for camera poses this close.
         threshold_margin: the ideal box must beat the thresholds by this (image
             fraction), so a feasible target is not a borderline one.
-        waypoints: points of a moving target's closed path.
+        waypoints: points of a moving target's path.
         move_speed: (min, max) walking speed of a moving target.
         displace_time: (min, max) when a ``displaced`` target is moved.
         push_time: (min, max) when the ``pushed`` robot is kicked.
@@ -128,8 +134,8 @@ class Scene:
     instruction_ids: np.ndarray  # [K + 1, W] int32
     instruction_len: np.ndarray  # [K + 1] int32
     shortest_path: np.ndarray  # [K] geodesic length of each leg, m
-    waypoints: np.ndarray  # [P, 2] a moving target's closed path
-    path_length: np.ndarray  # [P + 1] cumulative length along it
+    waypoints: np.ndarray  # [P, 2] a moving target's path (walked there and back)
+    path_length: np.ndarray  # [P] cumulative length along it
     move_speed: np.ndarray  # [] m/s, 0 when the target stands still
     displace_step: np.ndarray  # [] int32 control step of the move, -1 none
     displace_pos: np.ndarray  # [3]
@@ -202,7 +208,7 @@ def _assemble(layout: Layout, objects: Objects, class_index: dict[str, int], con
         w_threshold_c=zeros_k, h_threshold_c=zeros_k,
         instruction_ids=np.zeros((k + 1, text.INSTRUCTION_WIDTH), np.int32),
         instruction_len=np.zeros(k + 1, np.int32), shortest_path=np.zeros(k, f32),
-        waypoints=np.zeros((config.waypoints, 2), f32), path_length=np.zeros(config.waypoints + 1, f32),
+        waypoints=np.zeros((config.waypoints, 2), f32), path_length=np.zeros(config.waypoints, f32),
         move_speed=np.float32(0), displace_step=np.int32(-1), displace_pos=np.zeros(3, f32),
         push_step=np.int32(-1), push_velocity=np.zeros(2, f32),
     )  # fmt: skip
@@ -247,7 +253,7 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
                                                    config, from_xy, grid)  # fmt: skip
             straight = np.linalg.norm(scene.object_pos[obj, :2] - start_xy)
             far_enough = config.start_distance[0] <= straight <= config.start_distance[1] and length >= 1.0
-            if reason is None and (targets or far_enough):
+            if reason is None and (targets or far_enough) and _direct(scene, mount, obj, grid, from_xy, view_xy):
                 targets.append(obj)
                 legs.append(length)
                 from_xy = view_xy  # the next leg starts where this target was reached
@@ -261,6 +267,15 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
             drawn = _Draw(scene, tuple(objects.names), family, tuple(targets))
             return _scenario_events(rng, drawn, robot, scenario, vocab, config, control_dt)
     return None
+
+
+def _direct(scene: Scene, mount: cam.CameraMount, obj: int, grid, from_xy, view_xy) -> bool:
+    """LOVON's setting: the target can be found by turning on the spot (in range, in
+    line of sight) and reached by walking straight at it (a free straight path)."""
+    to = scene.object_pos[obj, :2] - from_xy
+    yaw = np.array([np.arctan2(to[1], to[0])])
+    visible = view_check(scene, mount, obj, np.asarray(from_xy)[None], yaw, 0.0, 0.0, 0.0, 7.0)[0]
+    return bool(visible) and segment_free(grid, np.asarray(from_xy), np.asarray(view_xy))
 
 
 def _scenario_events(rng, drawn: _Draw, robot: str, scenario: str, vocab: Vocabulary,
@@ -304,7 +319,7 @@ def _scenario_events(rng, drawn: _Draw, robot: str, scenario: str, vocab: Vocabu
         path = walking_path(rng, scene, target, config)
         if path is None:
             return None
-        lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(np.vstack([path, path[:1]]), axis=0), axis=1))])
+        lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
         scene = scene.replace(waypoints=path.astype(np.float32), path_length=lengths.astype(np.float32),
                               move_speed=np.float32(rng.uniform(*config.move_speed)))  # fmt: skip
     return drawn._replace(scene=scene)

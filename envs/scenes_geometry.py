@@ -168,20 +168,21 @@ def _overlaps(scene: Scene, obj: int) -> bool:
 
 
 def walking_path(rng, scene: Scene, person: int, config: SceneConfig):
-    """A closed path of free points for a walking person, straight free segments."""
+    """A person's walk: free straight legs of 1.5-4 m turning at most 70 degrees at
+    each waypoint (it is walked there and back, see the env)."""
     grid = occupancy_grid(scene, 0.35, config.grid, skip_object=person)
     points = [scene.object_pos[person, :2].astype(np.float64)]
-    for _ in range(200):
+    heading = rng.uniform(-np.pi, np.pi)
+    for _ in range(300):
         if len(points) == config.waypoints:
-            if segment_free(grid, points[-1], points[0]):
-                return np.array(points)
-            points = points[:1]
-            continue
-        step = rng.uniform(1.5, 4.0)
-        angle = rng.uniform(-np.pi, np.pi)
-        candidate = points[-1] + step * np.array([np.cos(angle), np.sin(angle)])
+            return np.array(points)
+        turn = heading + rng.uniform(-1.2, 1.2)
+        candidate = points[-1] + rng.uniform(1.5, 4.0) * np.array([np.cos(turn), np.sin(turn)])
         if segment_free(grid, points[-1], candidate):
             points.append(candidate)
+            heading = turn
+        elif rng.random() < 0.05:  # boxed in: start again
+            points, heading = points[:1], rng.uniform(-np.pi, np.pi)
     return None
 
 

@@ -53,7 +53,7 @@ def test_objects_have_their_class_size_and_small_ones_stand_on_furniture(both_sp
     on_support = 0
     for i, info in enumerate(infos):
         for j, name in enumerate(info.object_names):
-            w, d, h, _ = CLASS_SIZES[name]
+            w, d, h, where = CLASS_SIZES[name]
             np.testing.assert_allclose(2 * batch.object_half[i, j], [w, d, h], rtol=1e-5)
             bottom = batch.object_pos[i, j, 2] - batch.object_half[i, j, 2]
             if where == "floor":

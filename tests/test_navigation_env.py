@@ -1,0 +1,120 @@
+"""The navigation env: a short kinematic rollout with the rule teacher, bad policy
+outputs, collisions, the teacher's labels, and a 2-scene full-physics rollout."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from locomotion_helpers import save_random_policy
+from lovon_jax.envs import navigation as nav
+from lovon_jax.envs import scenes
+
+from lovon_jax import rules, text
+from lovon_jax.vocab import load_vocabulary
+
+VOCAB = load_vocabulary()
+TOKENIZER = text.Tokenizer.from_vocabulary(VOCAB)
+STEPS = 300
+
+
+def _rollout(env, policy, steps):
+    @jax.jit
+    def run(batch, keys):
+        state = jax.vmap(env.reset)(batch, keys)
+
+        def body(state, _):
+            action = policy(state.obs)
+            new = jax.vmap(env.step)(state, action)
+            return new, (state.teacher, action, new.velocity, new.pose)
+
+        return jax.lax.scan(body, state, None, length=steps)
+
+    return run
+
+
+@pytest.fixture(scope="module")
+def kinematic():
+    batch, _ = scenes.generate_scenes("go2", "heldout", "static", 4, 0, VOCAB, TOKENIZER)
+    env = nav.make_nav_env("go2")
+    keys = jax.random.split(jax.random.PRNGKey(0), 4)
+    final, trace = _rollout(env, nav.rules_policy, STEPS)(jax.tree.map(jnp.asarray, batch), keys)
+    return env, batch, final, trace
+
+
+def test_the_rule_teacher_finds_targets_in_a_short_kinematic_rollout(kinematic) -> None:
+    env, batch, final, (teacher, action, velocity, pose) = kinematic
+    success = np.asarray(nav.episode_success(final))
+    assert success.sum() >= 2, final.stats
+    assert np.all(np.asarray(final.stats["invalid"]) == 0) and np.all(np.asarray(final.stats["nonfinite"]) == 0)
+    done = np.asarray(final.stats["done_step"])
+    assert np.all(done[success] > 0) and np.all(np.asarray(final.stats["reach_step"])[success] == done[success])
+    for leaf in jax.tree.leaves(final.obs):
+        assert np.isfinite(np.asarray(leaf, np.float64)).all()
+    # the teacher reports exactly the rules' labels of what the policy saw (here: the same rules)
+    np.testing.assert_array_equal(teacher.mission_state, action.mission_state)
+    np.testing.assert_allclose(teacher.motion, action.motion)
+    # the command is clamped to the spec: the lagged velocity never leaves the ranges
+    assert np.all(np.asarray(velocity) <= env.command_high + 1e-5)
+    assert np.all(np.asarray(velocity) >= env.command_low - 1e-5)
+    assert np.asarray(final.stats["searches"])[success].min() >= 1  # every task starts with a search
+
+
+def test_the_first_observation_is_a_new_mission(kinematic) -> None:
+    env, batch, _, _ = kinematic
+    state = env.reset(jax.tree.map(lambda x: jnp.asarray(x[0]), batch), jax.random.PRNGKey(1))
+    assert not bool(state.obs["same"]) and int(state.obs["detected_class"]) == -1
+    assert not np.array_equal(np.asarray(state.obs["prev_ids"]), np.asarray(state.obs["cur_ids"]))
+    assert int(state.teacher.mission_state) == rules.SEARCHING_1  # rule 1
+    assert set(state.obs) >= set(("prev_ids", "cur_ids", "conf", "cx", "cy", "w", "h", "mission_in", "search_in"))
+
+
+def _single(batch, i=0):
+    return jax.tree.map(lambda x: jnp.asarray(x[i]), batch)
+
+
+def test_bad_policy_outputs_stop_the_robot_and_are_counted(kinematic) -> None:
+    env, batch, _, _ = kinematic
+    step = jax.jit(env.step)
+    state = env.reset(_single(batch), jax.random.PRNGKey(0))
+    bad = nav.NavAction(jnp.asarray([jnp.nan, 0.0, 0.0]), jnp.int32(rules.RUNNING), jnp.int32(0))
+    after = step(state, bad)
+    assert float(after.stats["nonfinite"]) == 1 and np.allclose(after.pose, state.pose)
+    invalid = nav.NavAction(jnp.asarray([0.5, 0.0, 0.0]), jnp.int32(9), jnp.int32(0))
+    after = step(state, invalid)
+    assert float(after.stats["invalid"]) == 1 and int(after.executor.mission) == int(state.executor.mission)
+
+
+def test_walls_stop_the_base_and_a_collision_counts_once(kinematic) -> None:
+    env, batch, _, _ = kinematic
+    scene = _single(batch)
+    x1 = float(scene.bounds[2])
+    start = jnp.asarray([x1 - env.radius - 0.05, float(scene.bounds[3]) / 2, 0.0])  # facing the east wall
+    state = env.reset(scene.replace(start=start), jax.random.PRNGKey(0))
+    forward = nav.NavAction(jnp.asarray([1.0, 0.0, 0.0]), jnp.int32(rules.RUNNING), jnp.int32(0))
+    step = jax.jit(env.step)
+    for _ in range(10):
+        state = step(state, forward)
+    assert float(state.pose[0]) <= x1 - env.radius + 1e-3
+    assert float(state.stats["collisions"]) == 1.0 and np.isfinite(float(state.reward))
+
+
+def test_full_physics_rollout_on_two_scenes(tmp_path, kinematic) -> None:
+    _, batch, _, _ = kinematic
+    policy_dir = save_random_policy(tmp_path / "policy", "go2", gain=0.5)
+    env = nav.make_nav_env("go2", nav.NavConfig(kinematic=False), policy_dir)
+    two = jax.tree.map(lambda x: jnp.asarray(x[:2]), batch)
+    final, (teacher, action, velocity, pose) = _rollout(env, nav.rules_policy, 4)(two, jax.random.split(jax.random.PRNGKey(0), 2))
+    assert env.physics.substeps == 5
+    assert np.isfinite(np.asarray(pose)).all() and np.isfinite(np.asarray(velocity)).all()
+    assert set(final.obs) == set(env.reset(_single(batch), jax.random.PRNGKey(0)).obs)
+    assert np.all(np.asarray(final.stats["falls"]) <= 1)  # a fall ends the episode
+    assert np.all(np.asarray(final.done)[np.asarray(final.stats["falls"]) > 0])
+    # the base starts where the scene says
+    np.testing.assert_allclose(np.asarray(pose)[0, :, :2], np.asarray(two.start)[:, :2], atol=0.2)
+
+
+def test_physics_mode_needs_a_policy(tmp_path) -> None:
+    with pytest.raises(FileNotFoundError, match="locomotion policy"):
+        nav.make_nav_env("go2", nav.NavConfig(kinematic=False), tmp_path / "nothing")
