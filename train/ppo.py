@@ -251,15 +251,14 @@ def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, track
     return env_state, tracker, data, metrics
 
 
-def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, mesh: Mesh):
-    """``call(state, env_state, tracker) -> (state, env_state, tracker, metrics)``: jitted,
-    ``config.iterations_per_call`` iterations; metrics are means over them."""
+def ppo_loss(networks, config: PPOConfig):
+    """Brax's clipped PPO loss with GAE, as ``loss(params, minibatch, key, iteration)``."""
 
-    def loss_fn(policy_value, normalizer, minibatch, key):
-        params = PolicyParams(normalizer, policy_value[0], policy_value[1])
+    def loss(params: PolicyParams, minibatch: Transition, key: jax.Array, iteration: jax.Array):
+        del iteration  # the plain PPO loss has no schedule
         return ppo_losses.compute_ppo_loss(
             params=params,
-            normalizer_params=normalizer,
+            normalizer_params=params.normalizer,
             data=minibatch,
             rng=key,
             ppo_network=networks,
@@ -270,9 +269,26 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
             clipping_epsilon=config.clipping_epsilon,
         )
 
+    return loss
+
+
+def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, mesh: Mesh,
+                    loss=None):  # fmt: skip
+    """``call(state, env_state, tracker) -> (state, env_state, tracker, metrics)``: jitted,
+    ``config.iterations_per_call`` iterations; metrics are means over them.
+
+    ``loss(params, minibatch [B, T], key, iteration) -> (scalar, metrics)`` is what SGD
+    minimises over the policy and value parameters (default: :func:`ppo_loss`); the
+    L2MM fine-tuning adds its imitation and grounding terms here.
+    """
+    loss = loss or ppo_loss(networks, config)
+
+    def loss_fn(policy_value, normalizer, minibatch, key, iteration):
+        return loss(PolicyParams(normalizer, policy_value[0], policy_value[1]), minibatch, key, iteration)
+
     grad_fn = jax.value_and_grad(loss_fn, has_aux=True)
 
-    def sgd_pass(carry, key):
+    def sgd_pass(carry, key, iteration):
         policy_value, opt_state, normalizer, data = carry
         key_perm, key_loss = jax.random.split(key)
         order = jax.random.permutation(key_perm, config.num_envs)
@@ -283,7 +299,7 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
         def minibatch_step(carry, inputs):
             policy_value, opt_state = carry
             minibatch, key_mb = inputs
-            (_, loss_metrics), grads = grad_fn(policy_value, normalizer, minibatch, key_mb)
+            (_, loss_metrics), grads = grad_fn(policy_value, normalizer, minibatch, key_mb, iteration)
             updates, opt_state = optimizer.update(grads, opt_state)
             return (optax.apply_updates(policy_value, updates), opt_state), loss_metrics
 
@@ -305,7 +321,7 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
             normalizer = running_statistics.update(normalizer, data.observation)
         policy_value = (state.params.policy, state.params.value)
         (policy_value, opt_state, _, _), loss_metrics = jax.lax.scan(
-            sgd_pass,
+            lambda carry, key: sgd_pass(carry, key, state.iteration),
             (policy_value, state.opt_state, normalizer, data),
             jax.random.split(key_sgd, config.num_updates_per_batch),
         )
