@@ -9,12 +9,20 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from lovon_jax.train.locomotion import (
+    find_locomotion_dir,
+    load_locomotion_config,
+    train_locomotion,
+)
+from lovon_jax.train.presets import locomotion_preset
 
 from lovon_jax import cli
 from lovon_jax.config import ConfigError, apply_overrides
-from lovon_jax.runtime.locomotion_policy import PolicyFileError, load_policy, policy_action
-from lovon_jax.train.locomotion import find_locomotion_dir, load_locomotion_config, train_locomotion
-from lovon_jax.train.presets import locomotion_preset
+from lovon_jax.runtime.locomotion_policy import (
+    PolicyFileError,
+    load_policy,
+    policy_action,
+)
 
 
 @pytest.fixture(scope="module")

@@ -13,10 +13,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from flax import struct
-
-from lovon_jax.config import ConfigError
 from lovon_jax.train import ppo
 from lovon_jax.train.pretrain import make_mesh
+
+from lovon_jax.config import ConfigError
 
 EPISODE_STEPS = 16
 

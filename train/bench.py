@@ -8,7 +8,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 DATA_SAMPLES = 1_000_000
 
@@ -50,15 +49,16 @@ def bench_language(overrides: list[str], chunks: int = 5) -> dict:
     """
     import jax
     import numpy as np
-    from jax.sharding import NamedSharding, PartitionSpec as P
+    from jax.sharding import NamedSharding
+    from jax.sharding import PartitionSpec as P
+    from lovon_jax.train import pretrain
+    from lovon_jax.train.presets import language_preset, with_size
 
     from lovon_jax import dataset, text
     from lovon_jax.config import apply_overrides
     from lovon_jax.models import count_params
     from lovon_jax.models.language import build_models
     from lovon_jax.samples import from_columns
-    from lovon_jax.train import pretrain
-    from lovon_jax.train.presets import language_preset, with_size
     from lovon_jax.vocab import load_vocabulary
 
     options = dict(item.partition("=")[::2] for item in overrides if item.split("=")[0] in ("preset", "size"))
@@ -107,14 +107,13 @@ def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
     """
     import dataclasses
 
-    from lovon_jax.runtime import mujoco_robot  # noqa: F401  (headless GL before mujoco loads)
-
     import jax
     import numpy as np
 
     from lovon_jax import runtime, text
     from lovon_jax.models import SIZES, init_params
     from lovon_jax.models.language import build_models
+    from lovon_jax.runtime import mujoco_robot  # noqa: F401  (headless GL before mujoco loads)
     from lovon_jax.vocab import load_vocabulary
 
     if overrides:
@@ -154,7 +153,11 @@ def _bench_policy_and_loop(params, shapes, tokenizer, vocab, steps: int = 200) -
 
     from lovon_jax import robots
     from lovon_jax.runtime import bundle as bundle_lib
-    from lovon_jax.runtime.locomotion_policy import load_policy, policy_action, save_policy
+    from lovon_jax.runtime.locomotion_policy import (
+        load_policy,
+        policy_action,
+        save_policy,
+    )
     from lovon_jax.runtime.session import RunOptions, run_session
 
     spec = robots.load_spec("go2")
@@ -202,12 +205,12 @@ def bench_locomotion(overrides: list[str], calls: int = 3) -> dict:
     ``--set`` items override the preset's fields (e.g. ``ppo.num_envs=8192``).
     """
     import jax
-
-    from lovon_jax.config import apply_overrides
     from lovon_jax.envs.locomotion import make_env
     from lovon_jax.train import locomotion, ppo
     from lovon_jax.train.presets import locomotion_preset
     from lovon_jax.train.pretrain import make_mesh
+
+    from lovon_jax.config import apply_overrides
 
     options = {"robot": "go2", "preset": "gpu"}
     fields = [item for item in overrides if item.partition("=")[0] not in options]

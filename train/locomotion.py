@@ -18,20 +18,19 @@ checkpoint when the same command runs again; the envs start fresh episodes then
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import jax
 import numpy as np
+from lovon_jax.envs.locomotion import LocomotionEnv, make_env
 
 from lovon_jax import config as config_lib
 from lovon_jax import robots
-from lovon_jax.envs.locomotion import LocomotionEnv, make_env
 from lovon_jax.runtime.locomotion_policy import save_policy
 
-from . import checkpoint, ppo
+from . import ppo, ppo_loop
 from .presets import LocomotionConfig
-from .pretrain import MetricsLog, _printer, make_mesh
+from .pretrain import _printer, make_mesh
 
 
 def _config_record(robot: str, config: LocomotionConfig) -> dict:
@@ -108,65 +107,18 @@ def train_locomotion(
     log = _printer(progress)
     _write_config(out, robot, config)
     mesh = make_mesh(devices)
-    num_devices = mesh.devices.size
-    config.ppo.check(num_devices)
+    config.ppo.check(mesh.devices.size)
     env = make_env(robot, config.env)
     env_fns = env_functions(env)
     networks = ppo.make_networks(config.ppo, env.observation_size, env.action_size)
     optimizer = ppo.make_optimizer(config.ppo)
     state = ppo.init_training_state(config.ppo, networks, env.observation_size, optimizer)
-    manager = checkpoint.manager(out / "checkpoints")
-    calls_done = 0
-    if manager.latest_step() is not None:
-        state = checkpoint.restore(manager, state)
-        calls_done = int(manager.latest_step()) + 1
-        log(f"resuming {out} after call {calls_done} ({float(state.env_steps):,.0f} env steps)")
-    metrics_log = MetricsLog(out, calls_done - 1, index_key="call")
-    replicated = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
-    state = jax.device_put(state, replicated)
-    env_key = jax.random.fold_in(jax.random.PRNGKey(config.ppo.seed + 1), calls_done)
-    env_state, tracker = ppo.start_envs(env_fns, env_key, config.ppo.num_envs, mesh)
-    train_call = ppo.make_train_call(env_fns, networks, optimizer, config.ppo, mesh)
-    total_calls = config.ppo.num_calls
-    log(f"{robot}: {config.ppo.num_envs} envs on {num_devices} {jax.default_backend()} "
-        f"device(s), {total_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
-    started = time.perf_counter()
-    jit_s, record, trained_s, steps_this_run = None, {}, 0.0, 0
-    for call in range(calls_done, total_calls):
-        t0 = time.perf_counter()
-        state, env_state, tracker, metrics = train_call(state, env_state, tracker)
-        metrics = ppo.summarize(metrics)
-        elapsed = time.perf_counter() - t0
-        if jit_s is None:
-            jit_s = elapsed  # compile + the first call
-        else:
-            trained_s += elapsed
-            steps_this_run += config.ppo.steps_per_call
-        record = {"call": call, "step": int(state.env_steps), "time_s": round(elapsed, 3),
-                  "env_steps_per_s": round(config.ppo.steps_per_call / elapsed, 1), **metrics}  # fmt: skip
-        metrics_log.write(record)
-        checkpoint.save(manager, call, state)
-        log(f"call {call + 1}/{total_calls}: {int(state.env_steps):,} steps, return "
-            f"{metrics.get('episode/return', float('nan')):.2f}, length "
-            f"{metrics.get('episode/length', float('nan')):.0f}, fall "
-            f"{metrics.get('env/fall', 0.0):.4f}/step, {record['env_steps_per_s']:,.0f} steps/s")  # fmt: skip
-        if max_seconds is not None and time.perf_counter() - started > max_seconds:
-            break
-    finished = int(state.env_steps) >= config.ppo.num_calls * config.ppo.steps_per_call
+    log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
+        f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
+    state, run = ppo_loop.run_calls(out, state, env_fns, networks, optimizer, config.ppo, mesh,
+                                    log=log, max_seconds=max_seconds)  # fmt: skip
     export_policy(out, env, state.params)
-    summary = {
-        "stage": "locomotion",
-        "robot": robot,
-        "finished": finished,
-        "env_steps": int(state.env_steps),
-        "wall_clock_s": round(time.perf_counter() - started, 2),
-        "jit_and_first_call_s": None if jit_s is None else round(jit_s, 2),
-        "env_steps_per_s": round(steps_this_run / trained_s, 1) if trained_s else None,
-        "num_devices": num_devices,
-        "backend": jax.default_backend(),
-        "device": str(jax.devices()[0].device_kind),
-        "last": record,
-    }
+    summary = {"stage": "locomotion", "robot": robot, **run}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 

@@ -22,7 +22,8 @@ fine-tunes the L2MM. An env state must carry ``obs`` and ``final_obs``
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp

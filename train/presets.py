@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import dataclasses
 
+from lovon_jax.envs.locomotion_config import EnvConfig
+
 from lovon_jax.config import ConfigError
 from lovon_jax.dataset import GeneratorOptions
-from lovon_jax.envs.locomotion_config import EnvConfig
 from lovon_jax.models import SIZES, TransformerConfig
 
 from .ppo import PPOConfig

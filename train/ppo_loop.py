@@ -1,0 +1,96 @@
+"""The outer loop of a PPO stage: resume, jitted calls, metrics, checkpoints, time limit.
+
+Shared by the locomotion stage and the L2MM fine-tuning; each call of the jitted
+``ppo.make_train_call`` is one line of ``metrics.jsonl`` and one Orbax checkpoint,
+so a run killed at any point resumes from its last call.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import jax
+
+from . import checkpoint, ppo
+from .pretrain import MetricsLog
+
+
+def run_calls(
+    out: Path,
+    state: ppo.TrainingState,
+    env_fns: ppo.EnvFunctions,
+    networks,
+    optimizer,
+    config: ppo.PPOConfig,
+    mesh,
+    *,
+    log: Callable[[str], None],
+    loss=None,
+    max_seconds: float | None = None,
+    after_call: Callable[[ppo.TrainingState], dict] | None = None,
+) -> tuple[ppo.TrainingState, dict]:
+    """Runs (or resumes) the calls of a PPO schedule.
+
+    Args:
+        out: the run directory (``checkpoints/``, ``metrics.jsonl``, ``tb/``).
+        state: a freshly initialised state (its structure is the restore target).
+        env_fns, networks, optimizer, config, mesh, loss: as ``ppo.make_train_call``.
+        log: where progress lines go.
+        max_seconds: stop after the first call that ends past this many seconds.
+        after_call: ``f(state) -> metrics`` merged into each call's record (e.g. a
+            held-out evaluation); not timed as training.
+
+    Returns:
+        (the final state, a summary: finished, env_steps, wall-clock, JIT time,
+        env steps/s, the last record).
+    """
+    manager = checkpoint.manager(out / "checkpoints")
+    calls_done = 0
+    if manager.latest_step() is not None:
+        state = checkpoint.restore(manager, state)
+        calls_done = int(manager.latest_step()) + 1
+        log(f"resuming {out} after call {calls_done} ({float(state.env_steps):,.0f} env steps)")
+    metrics_log = MetricsLog(out, calls_done - 1, index_key="call")
+    state = jax.device_put(state, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
+    env_key = jax.random.fold_in(jax.random.PRNGKey(config.seed + 1), calls_done)
+    env_state, tracker = ppo.start_envs(env_fns, env_key, config.num_envs, mesh)
+    train_call = ppo.make_train_call(env_fns, networks, optimizer, config, mesh, loss)
+    started = time.perf_counter()
+    jit_s, record, trained_s, steps_this_run = None, {}, 0.0, 0
+    for call in range(calls_done, config.num_calls):
+        t0 = time.perf_counter()
+        state, env_state, tracker, metrics = train_call(state, env_state, tracker)
+        metrics = ppo.summarize(metrics)
+        elapsed = time.perf_counter() - t0
+        if jit_s is None:
+            jit_s = elapsed  # compile + the first call
+        else:
+            trained_s += elapsed
+            steps_this_run += config.steps_per_call
+        record = {"call": call, "step": int(state.env_steps), "time_s": round(elapsed, 3),
+                  "env_steps_per_s": round(config.steps_per_call / elapsed, 1), **metrics}  # fmt: skip
+        if after_call is not None:
+            record.update(after_call(state))
+        metrics_log.write(record)
+        checkpoint.save(manager, call, state)
+        log(f"call {call + 1}/{config.num_calls}: {int(state.env_steps):,} steps, return "
+            f"{metrics.get('episode/return', float('nan')):.2f}, length "
+            f"{metrics.get('episode/length', float('nan')):.0f}, "
+            f"{record['env_steps_per_s']:,.0f} steps/s")  # fmt: skip
+        if max_seconds is not None and time.perf_counter() - started > max_seconds:
+            break
+    manager.wait_until_finished()
+    summary = {
+        "finished": int(state.env_steps) >= config.num_calls * config.steps_per_call,
+        "env_steps": int(state.env_steps),
+        "wall_clock_s": round(time.perf_counter() - started, 2),
+        "jit_and_first_call_s": None if jit_s is None else round(jit_s, 2),
+        "env_steps_per_s": round(steps_this_run / trained_s, 1) if trained_s else None,
+        "num_devices": int(mesh.devices.size),
+        "backend": jax.default_backend(),
+        "device": str(jax.devices()[0].device_kind),
+        "last": record,
+    }
+    return state, summary
