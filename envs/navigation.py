@@ -473,3 +473,38 @@ def episode_success(state: NavState) -> Any:
     complete = (executor.done & ~executor.failed) | (scene.follow[..., 0] & ~executor.failed)
     return (complete & (stats["false_successes"] == 0) & (stats["successes"] >= scene.num_subgoals)
             & (stats["falls"] == 0))  # fmt: skip
+
+
+def make_rollout(env: NavEnv, policy: Callable[[dict], NavAction], steps: int, record: bool = False):
+    """A jitted ``rollout(scenes, keys) -> (final state, trace)`` over a batch of scenes.
+
+    Args:
+        env: the env; policy: batched obs -> NavAction; steps: control steps.
+        record: also return per-step arrays [T, B, ...] (``pose``, the detection the
+            policy read, its states and motion, the goal's position, and in physics
+            mode ``qpos``) for plots and videos; else the trace is None.
+    """
+
+    def body(state: NavState, _):
+        action = policy(state.obs)
+        new = jax.vmap(env.step)(state, action)
+        if not record:
+            return new, None
+        goal = state.scene.goal_object[:, 0]
+        trace = {
+            "pose": state.pose, "motion": action.motion, "mission": state.obs["mission_in"],
+            "detected_class": state.obs["detected_class"],
+            "box": jnp.stack([state.obs[k] for k in ("conf", "cx", "cy", "w", "h")], -1),
+            "subgoal": state.executor.subgoal, "done": state.done,
+            "goal_pos": jnp.take_along_axis(state.scene.object_pos, goal[:, None, None], 1)[:, 0],
+        }  # fmt: skip
+        if env.physics is not None:
+            trace["qpos"] = state.loco.data.qpos
+        return new, trace
+
+    @jax.jit
+    def rollout(scenes, keys):
+        state = jax.vmap(env.reset)(scenes, keys)
+        return jax.lax.scan(body, state, None, length=steps)
+
+    return rollout

@@ -390,7 +390,7 @@ def generate_scene(robot: str, split: str, scenario: str, seed: int, index: int,
         SceneError: an unknown split or scenario, or no valid scene in max_tries.
         lovon_jax.robots.UnknownRobotError: an unknown robot.
     """
-    _check(robot, split, scenario)
+    check_inputs(robot, split, scenario)
     sequence = np.random.SeedSequence([_SPLIT_SALT[split], SCENARIOS.index(scenario), seed, index])
     rng = np.random.default_rng(sequence)
     for _ in range(config.max_tries):
@@ -420,7 +420,8 @@ def generate_scene(robot: str, split: str, scenario: str, seed: int, index: int,
     raise SceneError(f"no valid {scenario} scene for {robot} in {config.max_tries} draws (seed {seed}, index {index})")
 
 
-def _check(robot: str, split: str, scenario: str) -> None:
+def check_inputs(robot: str, split: str, scenario: str) -> None:
+    """Raises a ValueError naming the valid choices for an unknown robot, split or scenario."""
     from lovon_jax import robots
 
     robots.load_spec(robot)  # UnknownRobotError names the robots
@@ -436,7 +437,7 @@ def generate_scenes(robot: str, split: str, scenario: str, num: int, seed: int, 
                     tokenizer: text.Tokenizer, config: SceneConfig = SceneConfig(),
                     control_dt: float = 0.1) -> tuple[Scene, list[SceneInfo]]:  # fmt: skip
     """``num`` scenes stacked on a leading axis (NumPy), and their infos."""
-    _check(robot, split, scenario)
+    check_inputs(robot, split, scenario)
     if num < 1:
         raise SceneError(f"need at least one scene, got {num}")
     pairs = [generate_scene(robot, split, scenario, seed, i, vocab, tokenizer, config, control_dt)

@@ -44,7 +44,7 @@ def kinematic():
 
 
 def test_the_rule_teacher_finds_targets_in_a_short_kinematic_rollout(kinematic) -> None:
-    env, batch, final, (teacher, action, velocity, pose) = kinematic
+    env, _batch, final, (teacher, action, velocity, _pose) = kinematic
     success = np.asarray(nav.episode_success(final))
     assert success.sum() >= 2, final.stats
     assert np.all(np.asarray(final.stats["invalid"]) == 0) and np.all(np.asarray(final.stats["nonfinite"]) == 0)
@@ -67,7 +67,7 @@ def test_the_first_observation_is_a_new_mission(kinematic) -> None:
     assert not bool(state.obs["same"]) and int(state.obs["detected_class"]) == -1
     assert not np.array_equal(np.asarray(state.obs["prev_ids"]), np.asarray(state.obs["cur_ids"]))
     assert int(state.teacher.mission_state) == rules.SEARCHING_1  # rule 1
-    assert set(state.obs) >= set(("prev_ids", "cur_ids", "conf", "cx", "cy", "w", "h", "mission_in", "search_in"))
+    assert set(state.obs) >= {"prev_ids", "cur_ids", "conf", "cx", "cy", "w", "h", "mission_in", "search_in"}
 
 
 def _single(batch, i=0):
@@ -105,7 +105,7 @@ def test_full_physics_rollout_on_two_scenes(tmp_path, kinematic) -> None:
     policy_dir = save_random_policy(tmp_path / "policy", "go2", gain=0.5)
     env = nav.make_nav_env("go2", nav.NavConfig(kinematic=False), policy_dir)
     two = jax.tree.map(lambda x: jnp.asarray(x[:2]), batch)
-    final, (teacher, action, velocity, pose) = _rollout(env, nav.rules_policy, 4)(two, jax.random.split(jax.random.PRNGKey(0), 2))
+    final, (_teacher, _action, velocity, pose) = _rollout(env, nav.rules_policy, 4)(two, jax.random.split(jax.random.PRNGKey(0), 2))
     assert env.physics.substeps == 5
     assert np.isfinite(np.asarray(pose)).all() and np.isfinite(np.asarray(velocity)).all()
     assert set(final.obs) == set(env.reset(_single(batch), jax.random.PRNGKey(0)).obs)
