@@ -39,6 +39,10 @@ from jax.sharding import PartitionSpec as P
 
 from lovon_jax.config import ConfigError
 
+EPISODE_END = "episode_end/"
+"""Env metrics under this prefix are read where an episode ended and reported as
+``episode/<name>``: their mean over the episodes that ended (e.g. success)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class PPOConfig:
@@ -226,6 +230,9 @@ def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, track
             "episode/length_sum": jnp.sum(jnp.where(done, length, 0)).astype(jnp.float32),
             "episode/count": jnp.sum(done).astype(jnp.float32),
         }
+        for name, value in next_state.metrics.items():
+            if name.startswith(EPISODE_END):
+                finished[name] = jnp.sum(jnp.where(done, value, 0.0))
         tracker = EpisodeTracker(ret=jnp.where(done, 0.0, ret), length=jnp.where(done, 0, length))
         transition = Transition(
             observation=obs,
@@ -239,7 +246,8 @@ def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, track
                 "state_extras": {"truncation": next_state.truncated.astype(jnp.float32)},
             },
         )
-        step_metrics = {k: jnp.mean(v) for k, v in next_state.metrics.items()}
+        step_metrics = {k: jnp.mean(v) for k, v in next_state.metrics.items()
+                        if not k.startswith(EPISODE_END)}  # fmt: skip
         step_metrics["reward/total"] = jnp.mean(next_state.reward)
         return (next_state, tracker), (transition, step_metrics, finished)
 
@@ -340,7 +348,7 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
         (state, env_state, tracker), metrics = jax.lax.scan(
             iteration, (state, env_state, tracker), None, length=config.iterations_per_call
         )
-        summed = {k for k in metrics if k.startswith("episode/")}
+        summed = {k for k in metrics if k.startswith(("episode/", EPISODE_END))}
         return state, env_state, tracker, {
             k: jnp.sum(v) if k in summed else jnp.mean(v) for k, v in metrics.items()
         }
@@ -372,6 +380,10 @@ def summarize(metrics: dict) -> dict[str, float]:
     count = host.pop("episode/count")
     returns, lengths = host.pop("episode/return_sum"), host.pop("episode/length_sum")
     host["episode/finished"] = count
+    for name in [k for k in host if k.startswith(EPISODE_END)]:
+        total = host.pop(name)
+        if count > 0:
+            host["episode/" + name[len(EPISODE_END):]] = total / count
     if count > 0:
         host["episode/return"] = returns / count
         host["episode/length"] = lengths / count

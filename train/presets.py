@@ -9,6 +9,8 @@ from __future__ import annotations
 import dataclasses
 
 from lovon_jax.envs.locomotion_config import EnvConfig
+from lovon_jax.envs.navigation import NavConfig
+from lovon_jax.envs.scenes import SceneConfig
 
 from lovon_jax.config import ConfigError
 from lovon_jax.dataset import GeneratorOptions
@@ -192,3 +194,74 @@ def locomotion_preset(name: str, robot: str) -> LocomotionConfig:
     if steps:
         config = dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, num_timesteps=steps))
     return config
+
+
+# --- navigation (the L2MM fine-tuned in closed loop) ----------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class NavigationConfig:
+    """The navigation stage: PPO + imitation + grounding on the pretrained L2MM.
+
+    Attributes:
+        nav: the navigation env (kinematic base or full physics, rewards, executor).
+        scenes: the scene generator's sizes and ranges.
+        scenarios: the scenarios the training scenes are drawn from (equal shares).
+        scenes_per_scenario: training scenes per scenario (train split).
+        scene_seed: their seed.
+        ppo: PPO's hyper-parameters (the policy is the L2MM; value_hidden sizes
+            the critic MLP on privileged features; policy_hidden is unused).
+        beta: weight of the motion MSE in the supervised terms (as pretraining).
+        imitation_start, imitation_end: weight of the imitation term, annealed
+            linearly over the run.
+        grounding_weight: weight of the supervised term on synthetic samples.
+        grounding_batch: synthetic samples per minibatch.
+        grounding_samples: synthetic training samples drawn for it.
+        heldout_samples: synthetic held-out samples measured after every call.
+        init_log_std: initial log standard deviation of the motion (m/s, rad/s).
+    """
+
+    nav: NavConfig = NavConfig(kinematic=False)
+    scenes: SceneConfig = SceneConfig()
+    scenarios: tuple[str, ...] = ("static", "multigoal", "moving", "displaced", "pushed")
+    scenes_per_scenario: int = 256
+    scene_seed: int = 0
+    ppo: PPOConfig = PPOConfig(num_envs=2048, unroll_length=32, num_minibatches=16,
+                               learning_rate=1e-4, entropy_cost=1e-3, discounting=0.99,
+                               normalize_observations=False, num_timesteps=20_000_000,
+                               iterations_per_call=5, value_hidden=(256, 256))  # fmt: skip
+    beta: float = 10.0
+    imitation_start: float = 1.0
+    imitation_end: float = 0.1
+    grounding_weight: float = 1.0
+    grounding_batch: int = 256
+    grounding_samples: int = 100_000
+    heldout_samples: int = 5_000
+    init_log_std: float = -2.3
+
+
+NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
+    "test": NavigationConfig(
+        nav=NavConfig(kinematic=False, episode_length_s=3.0),
+        scenarios=("static", "moving"), scenes_per_scenario=2,
+        ppo=PPOConfig(num_envs=4, unroll_length=4, num_minibatches=2, num_updates_per_batch=1,
+                      normalize_observations=False, num_timesteps=32, iterations_per_call=1,
+                      value_hidden=(16,)),
+        grounding_batch=32, grounding_samples=1_000, heldout_samples=500,
+    ),
+    "cpu": NavigationConfig(
+        nav=NavConfig(kinematic=True), scenes_per_scenario=32,
+        ppo=PPOConfig(num_envs=64, unroll_length=32, num_minibatches=4, learning_rate=3e-4,
+                      entropy_cost=1e-3, discounting=0.99, normalize_observations=False,
+                      num_timesteps=400_000, iterations_per_call=5, value_hidden=(64, 64)),
+        grounding_batch=64, grounding_samples=20_000, heldout_samples=2_000,
+    ),
+    "gpu": NavigationConfig(),
+    "paper": NavigationConfig(ppo=dataclasses.replace(NavigationConfig().ppo, num_timesteps=60_000_000)),
+}  # fmt: skip
+
+
+def navigation_preset(name: str) -> NavigationConfig:
+    if name not in NAVIGATION_PRESETS:
+        raise ConfigError(f"unknown preset {name!r}: choose one of {', '.join(PRESET_NAMES)}")
+    return NAVIGATION_PRESETS[name]

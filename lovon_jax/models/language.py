@@ -57,22 +57,35 @@ def build_models(
     )
 
 
+def encode_l2mm_inputs(models: LanguageModels, batch: dict) -> jax.Array:
+    """The L2MM's token ids [B, 64] int32 from a batch of sample arrays (jit-able)."""
+    table = text.ClassTokens(jnp.asarray(models.class_table.ids),
+                             jnp.asarray(models.class_table.lengths))  # fmt: skip
+    return text.encode_l2mm(
+        table, batch["prev_ids"], batch["prev_len"], batch["cur_ids"], batch["cur_len"],
+        batch["detected_class"], batch["conf"], batch["cx"], batch["cy"], batch["w"],
+        batch["h"], batch["mission_in"], batch["search_in"],
+        max_len=models.l2mm_max_len, xp=jnp,
+    )  # fmt: skip
+
+
 def encode_inputs(models: LanguageModels, batch: dict) -> tuple[jax.Array, jax.Array]:
     """Token ids of both models from a batch of sample arrays (jit-able).
 
     Returns:
         (l2mm_ids [B, 64] int32, ioe_ids [B, L_ioe] int32).
     """
-    table = text.ClassTokens(jnp.asarray(models.class_table.ids),
-                             jnp.asarray(models.class_table.lengths))  # fmt: skip
-    l2mm_ids = text.encode_l2mm(
-        table, batch["prev_ids"], batch["prev_len"], batch["cur_ids"], batch["cur_len"],
-        batch["detected_class"], batch["conf"], batch["cx"], batch["cy"], batch["w"],
-        batch["h"], batch["mission_in"], batch["search_in"],
-        max_len=models.l2mm_max_len, xp=jnp,
-    )  # fmt: skip
     ioe_ids = text.encode_ioe(batch["cur_ids"], batch["cur_len"], models.ioe_max_len, jnp)
-    return l2mm_ids, ioe_ids
+    return encode_l2mm_inputs(models, batch), ioe_ids
+
+
+def l2mm_forward(models: LanguageModels, l2mm_params: dict, batch: dict) -> dict[str, jax.Array]:
+    """The L2MM alone (no dropout): ``motion`` [B, 3], ``mission_logits`` [B, 4],
+    ``search_logits`` [B, 2] (what acting in closed loop needs)."""
+    out = models.l2mm.apply({"params": l2mm_params}, encode_l2mm_inputs(models, batch),
+                            deterministic=True)  # fmt: skip
+    return {"motion": out.motion, "mission_logits": out.mission_logits,
+            "search_logits": out.search_logits}  # fmt: skip
 
 
 def forward(

@@ -1,0 +1,312 @@
+"""Fine-tuning the L2MM in closed loop: reinforcement plus imitation of the rule teacher.
+
+``train_navigation(config, from_run, robot, out)`` starts from a pretrained L2MM
+(a language run, or a pipeline RUN_DIR holding one), rolls it out in vectorised
+navigation scenes (``envs/navigation.py``: the frozen locomotion policy under it on
+MJX, or the kinematic base) and minimises, per minibatch,
+
+    PPO(reward)                                   Brax's clipped loss with GAE
+    + w_imitation(t) * (β·MSE + CE + CE)          on the teacher's labels of the
+                                                  states the policy visited (DAgger)
+    + w_grounding * (β·MSE + CE + CE)             on a batch of synthetic samples,
+                                                  so the language grounding stays
+
+where w_imitation is annealed linearly from ``imitation_start`` to
+``imitation_end`` over the run. The IOE is not trained here (it reads the
+instruction only); it is carried into the stage's parameters unchanged. After
+every call the synthetic held-out accuracy of the L2MM is measured and logged next
+to the pretrained model's.
+
+The run directory: ``config.json`` (stage "navigation", robot, the language run it
+started from), ``metrics.jsonl``, ``tb/``, ``checkpoints/``, ``best/`` (the
+parameters {"l2mm", "ioe"} in the language stage's format, so eval, predict and
+export read it like a language run), ``vocab.json`` and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from flax import struct
+from lovon_jax.envs import scenes as scenes_lib
+from lovon_jax.envs.navigation import (
+    NavAction,
+    NavEnv,
+    NavState,
+    episode_success,
+    make_nav_env,
+)
+
+from lovon_jax import config as config_lib
+from lovon_jax.models.language import l2mm_forward
+
+from . import checkpoint, ppo, ppo_loop
+from .l2mm_policy import make_l2mm_networks, split_params
+from .presets import NavigationConfig
+from .pretrain import (
+    TRAIN_FIELDS,
+    LanguageRun,
+    _printer,
+    evaluate,
+    load_language_run,
+    make_eval_batch,
+    make_mesh,
+)
+
+CRITIC_SIZE = 16
+
+
+@struct.dataclass
+class FinetuneEnvState:
+    """The navigation state plus what the PPO loop reads."""
+
+    nav: NavState
+    obs: dict
+    final_obs: dict
+    reward: jax.Array
+    terminated: jax.Array
+    truncated: jax.Array
+    metrics: dict
+
+
+def critic_features(nav: NavState) -> jax.Array:
+    """[CRITIC_SIZE] privileged inputs of the value function (batched over the leading
+    axis): where the true target is, how far the task has come, the states, the box."""
+    scene, k = nav.scene, jnp.minimum(nav.executor.subgoal, nav.scene.num_subgoals - 1)
+    goal = jnp.take_along_axis(scene.goal_object, k[..., None], -1)[..., 0]
+    goal_xy = jnp.take_along_axis(scene.object_pos[..., :2], goal[..., None, None], -2)[..., 0, :]
+    to_goal = goal_xy - nav.pose[..., :2]
+    bearing = jnp.arctan2(to_goal[..., 1], to_goal[..., 0]) - nav.pose[..., 2]
+    f = lambda x: jnp.asarray(x, jnp.float32)
+    obs = nav.obs
+    return jnp.stack([
+        jnp.linalg.norm(to_goal, axis=-1) / 5.0, jnp.cos(bearing), jnp.sin(bearing),
+        f(k) / 3.0, f(scene.num_subgoals - k) / 3.0, f(nav.step) / 600.0,
+        f(obs["mission_in"]) / 3.0, f(obs["search_in"]),
+        f(obs["detected_class"] == obs["target_class"]), f(obs["conf"]) / 100.0,
+        f(obs["cx"]) / 100.0 - 0.5, f(obs["w"]) / 100.0, f(obs["h"]) / 100.0,
+        nav.velocity[..., 0], nav.velocity[..., 2], f(scene.follow[..., 0]),
+    ], -1)  # fmt: skip
+
+
+def policy_observation(nav: NavState) -> dict:
+    """The L2MM's inputs, the teacher's labels for them, and the critic's features."""
+    return {
+        **nav.obs,
+        "teacher_motion": nav.teacher.motion.astype(jnp.float32),
+        "teacher_mission": nav.teacher.mission_state.astype(jnp.int32),
+        "teacher_search": nav.teacher.search_state.astype(jnp.int32),
+        "critic": critic_features(nav),
+    }
+
+
+def _where(condition, a, b):
+    def pick(x, y):
+        c = condition.reshape(condition.shape + (1,) * (x.ndim - condition.ndim))
+        return jnp.where(c, x, y)
+
+    return jax.tree.map(pick, a, b)
+
+
+def make_env_functions(env: NavEnv, pool: scenes_lib.Scene) -> ppo.EnvFunctions:
+    """The navigation env over a pool of scenes, auto-resetting into a random one."""
+    pool = jax.tree.map(jnp.asarray, pool)
+    num_scenes = int(pool.num_subgoals.shape[0])
+
+    def fresh(keys: jax.Array) -> NavState:
+        key_pick, key_reset = jax.vmap(jax.random.split, out_axes=1)(keys)
+        index = jax.vmap(lambda k: jax.random.randint(k, (), 0, num_scenes))(key_pick)
+        scene = jax.tree.map(lambda x: x[index], pool)
+        return jax.vmap(env.reset)(scene, key_reset)
+
+    def wrap(nav: NavState, stepped: NavState | None = None) -> FinetuneEnvState:
+        obs = policy_observation(nav)
+        ended = stepped if stepped is not None else nav
+        zero = jnp.zeros(nav.reward.shape, jnp.float32)
+        metrics = {  # "episode_end/": read where an episode ended (ppo._rollout)
+            "episode_end/success": episode_success(ended).astype(jnp.float32),
+            "episode_end/collisions": ended.stats["collisions"],
+            "episode_end/falls": ended.stats["falls"],
+            "nav/teacher_agrees": zero,
+        }
+        return FinetuneEnvState(nav, obs, obs, zero, jnp.zeros(zero.shape, bool),
+                                jnp.zeros(zero.shape, bool), metrics)  # fmt: skip
+
+    def reset(keys: jax.Array) -> FinetuneEnvState:
+        return wrap(fresh(keys))
+
+    def step(state: FinetuneEnvState, action: jax.Array) -> FinetuneEnvState:
+        act = NavAction(action[..., :3], action[..., 3].astype(jnp.int32), action[..., 4].astype(jnp.int32))
+        teacher = state.nav.teacher
+        agrees = ((act.mission_state == teacher.mission_state)
+                  & (act.search_state == teacher.search_state)).astype(jnp.float32)  # fmt: skip
+        stepped = jax.vmap(env.step)(state.nav, act)
+        done = stepped.done
+        keys = jax.vmap(lambda k: jax.random.fold_in(k, 1))(stepped.key)
+        nav = _where(done, fresh(keys), stepped)
+        out = wrap(nav, stepped)
+        metrics = {**out.metrics, "nav/teacher_agrees": agrees}
+        return out.replace(
+            final_obs=policy_observation(stepped),
+            reward=stepped.reward,
+            terminated=done & ~stepped.truncated,
+            truncated=stepped.truncated,
+            metrics=metrics,
+        )
+
+    return ppo.EnvFunctions(reset=reset, step=step)
+
+
+def supervised_terms(out: dict, motion, mission, search, beta: float) -> dict:
+    """β·MSE + CE + CE of L2MM outputs against labels, and the state accuracies."""
+    ce = optax.softmax_cross_entropy_with_integer_labels
+    mse = jnp.mean((out["motion"] - motion) ** 2)
+    mission_ce = jnp.mean(ce(out["mission_logits"], mission))
+    search_ce = jnp.mean(ce(out["search_logits"], search))
+    return {
+        "loss": beta * mse + mission_ce + search_ce,
+        "mse": mse,
+        "acc_mission": jnp.mean(jnp.argmax(out["mission_logits"], -1) == mission),
+        "acc_search": jnp.mean(jnp.argmax(out["search_logits"], -1) == search),
+    }
+
+
+def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthetic: dict):
+    """PPO + annealed imitation of the teacher + grounding on synthetic samples."""
+    base = ppo.ppo_loss(networks, config.ppo)
+    total_iterations = config.ppo.num_calls * config.ppo.iterations_per_call
+    num_synthetic = int(synthetic["cur_len"].shape[0])
+
+    def loss(params: ppo.PolicyParams, minibatch, key, iteration):
+        key_ppo, key_syn = jax.random.split(key)
+        ppo_total, metrics = base(params, minibatch, key_ppo, iteration)
+        obs = minibatch.observation
+        logits = networks.policy_network.apply(None, params.policy, obs)
+        loc, _, mission_logits, search_logits = split_params(logits)
+        imitation = supervised_terms(
+            {"motion": loc, "mission_logits": mission_logits, "search_logits": search_logits},
+            obs["teacher_motion"], obs["teacher_mission"], obs["teacher_search"], config.beta)  # fmt: skip
+        progress = jnp.minimum(1.0, iteration / max(1, total_iterations - 1))
+        w_imitation = config.imitation_start + (config.imitation_end - config.imitation_start) * progress
+        index = jax.random.randint(key_syn, (config.grounding_batch,), 0, num_synthetic)
+        batch = {k: v[index] for k, v in synthetic.items()}
+        grounding = supervised_terms(l2mm_forward(language.models, params.policy["l2mm"], batch),
+                                     batch["motion"], batch["mission_out"], batch["search_out"],
+                                     config.beta)  # fmt: skip
+        total = ppo_total + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"]
+        metrics = {**metrics, "total_loss": total, "imitation_weight": w_imitation,
+                   **{f"imitation_{k}": v for k, v in imitation.items()},
+                   **{f"grounding_{k}": v for k, v in grounding.items()}}  # fmt: skip
+        return total, metrics
+
+    return loss
+
+
+def scene_pool(config: NavigationConfig, robot: str, language: LanguageRun) -> scenes_lib.Scene:
+    """The training scenes (train split), every scenario of the config, stacked."""
+    pools = []
+    for i, scenario in enumerate(config.scenarios):
+        pool, _ = scenes_lib.generate_scenes(robot, "train", scenario, config.scenes_per_scenario,
+                                             config.scene_seed + 1000 * i, language.vocab,
+                                             language.tokenizer, config.scenes,
+                                             config.nav.control_dt)  # fmt: skip
+        pools.append(pool)
+    return jax.tree.map(lambda *xs: np.concatenate(xs), *pools)
+
+
+def _write_config(out: Path, robot: str, config: NavigationConfig, language: LanguageRun) -> None:
+    record = json.loads(json.dumps({"stage": "navigation", "robot": robot,
+                                    "language_run": str(language.path.absolute()),
+                                    "config": config_lib.to_dict(config)}))  # fmt: skip
+    path = out / "config.json"
+    if path.exists():
+        if json.loads(path.read_text()) != record:
+            raise config_lib.ConfigError(
+                f"{out} holds a navigation run with another robot, language run or config; "
+                "resume it with the same flags, or choose a new --out"
+            )
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=2, sort_keys=True))
+    shutil.copy(language.path / "vocab.json", out / "vocab.json")
+    shutil.copy(language.path / "config.json", out / "language_config.json")
+
+
+def train_navigation(
+    config: NavigationConfig,
+    from_run: str | Path,
+    robot: str,
+    out: str | Path,
+    progress: bool = True,
+    devices=None,
+    max_seconds: float | None = None,
+    locomotion_policy_dir: str | Path | None = None,
+) -> dict:
+    """Fine-tunes the L2MM of ``from_run`` in closed loop on ``robot`` into ``out``.
+
+    Returns:
+        The summary also written to ``out/summary.json``: the run's figures and the
+        synthetic held-out accuracies before and after.
+    """
+    out = Path(out)
+    log = _printer(progress)
+    language = load_language_run(from_run)
+    env = make_nav_env(robot, config.nav, locomotion_policy_dir)  # an unknown robot fails here
+    _write_config(out, robot, config, language)
+    mesh = make_mesh(devices)
+    config.ppo.check(mesh.devices.size)
+    log(f"generating {len(config.scenarios)} x {config.scenes_per_scenario} training scenes")
+    pool = scene_pool(config, robot, language)
+    env_fns = make_env_functions(env, pool)
+    train = synthetic_samples(language, config.grounding_samples, "train")
+    synthetic = jax.device_put({k: train[k] for k in TRAIN_FIELDS})
+    networks = make_l2mm_networks(language.models, CRITIC_SIZE, config.ppo.value_hidden,
+                                  language.params["l2mm"], config.init_log_std)  # fmt: skip
+    optimizer = ppo.make_optimizer(config.ppo)
+    state = ppo.init_training_state(config.ppo, networks, {"critic": (CRITIC_SIZE,)}, optimizer)
+    heldout = synthetic_samples(language, config.heldout_samples, "heldout")
+    eval_batch = make_eval_batch(language.models, mesh)
+
+    def heldout_accuracy(l2mm_params) -> dict:
+        metrics = evaluate(eval_batch, {"l2mm": l2mm_params, "ioe": language.params["ioe"]},
+                           heldout, 1024, mesh.devices.size)  # fmt: skip
+        return {"heldout/mission": metrics["acc/mission"], "heldout/search": metrics["acc/search"],
+                "heldout/motion_mse": metrics["mse/motion"]}  # fmt: skip
+
+    pretrained = heldout_accuracy(language.params["l2mm"])
+    log(f"pretrained L2MM: held-out mission {pretrained['heldout/mission']:.4f}, "
+        f"search {pretrained['heldout/search']:.4f}")  # fmt: skip
+    loss = make_loss(networks, config, language, synthetic)
+    state, run = ppo_loop.run_calls(
+        out, state, env_fns, networks, optimizer, config.ppo, mesh, log=log, loss=loss,
+        max_seconds=max_seconds, after_call=lambda s: heldout_accuracy(s.params.policy["l2mm"]),
+    )  # fmt: skip
+    params = {"l2mm": jax.device_get(state.params.policy["l2mm"]), "ioe": language.params["ioe"]}
+    checkpoint.save_params(out / "best", params)
+    final = heldout_accuracy(params["l2mm"])
+    summary = {
+        "stage": "navigation", "robot": robot, **run,
+        "heldout_pretrained": pretrained, "heldout_finetuned": final,
+        "heldout_drop_points": round(100 * (pretrained["heldout/mission"] - final["heldout/mission"]), 3),
+    }  # fmt: skip
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def synthetic_samples(language: LanguageRun, num: int, split: str) -> dict[str, np.ndarray]:
+    """Synthetic samples of the language stage's generator: ``train`` templates with
+    the run's seed (grounding), or ``heldout`` templates with its held-out seed (the
+    language eval's set, whose accuracy must stay)."""
+    from lovon_jax import dataset
+    from lovon_jax.samples import from_columns
+
+    data = language.config.data
+    seed = data.seed if split == "train" else data.heldout_seed
+    columns = dataset.generate(language.vocab, num, seed, split, data.generator)
+    return from_columns(columns, language.vocab, language.tokenizer).arrays()
