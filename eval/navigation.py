@@ -121,8 +121,9 @@ def run_episodes(choice: PolicyChoice, robot: str, split: str, scenario: str, ep
     finals, traces = [], []
     started = time.perf_counter()
     for start in range(0, episodes, config.batch_size):
-        part = jax.tree.map(lambda x: jnp.asarray(x[start : start + config.batch_size]), batch)
-        final, trace = rollout(part, keys[start : start + config.batch_size])
+        window = slice(start, start + config.batch_size)
+        part = jax.tree.map(lambda x, window=window: jnp.asarray(x[window]), batch)
+        final, trace = rollout(part, keys[window])
         finals.append(jax.device_get(final))
         traces.append(jax.device_get(trace))
     wall = time.perf_counter() - started

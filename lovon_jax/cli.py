@@ -113,6 +113,22 @@ def cmd_train_locomotion(args) -> int:
     return 0 if summary["finished"] or max_seconds is not None else 1
 
 
+def cmd_train_navigation(args) -> int:
+    from lovon_jax.config import apply_overrides
+    from lovon_jax.robots import load_spec
+    from lovon_jax.train.finetune import train_navigation
+    from lovon_jax.train.presets import navigation_preset
+
+    load_spec(args.robot)
+    config = apply_overrides(navigation_preset(args.preset), args.set)
+    max_seconds = None if args.max_minutes is None else 60.0 * args.max_minutes
+    summary = train_navigation(config, getattr(args, "from"), args.robot, args.out,
+                               max_seconds=max_seconds,
+                               locomotion_policy_dir=args.locomotion_policy)  # fmt: skip
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
 def cmd_eval_language(args) -> int:
     from lovon_jax.eval.language import evaluate_language, markdown_report
 
@@ -134,6 +150,17 @@ def cmd_eval_locomotion(args) -> int:
     results = evaluate_locomotion(args.run, args.out, config, args.robot)
     print(markdown_report(results))
     print(f"wrote {results['out']}", file=sys.stderr)
+    return 0
+
+
+def cmd_eval_navigation(args) -> int:
+    from lovon_jax.eval.navigation import evaluate_navigation
+    from lovon_jax.eval.report import navigation_markdown
+
+    results = evaluate_navigation(args.policy, args.robot, args.split, args.scenario, args.episodes,
+                                  args.kinematic, args.seed, args.out, args.locomotion_policy)  # fmt: skip
+    print(navigation_markdown(results))
+    print(f"wrote {args.out}", file=sys.stderr)
     return 0
 
 
@@ -277,6 +304,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(p)
     p.set_defaults(handler=cmd_train_locomotion)
 
+    p = train.add_parser("navigation", help="fine-tune the L2MM in closed loop (PPO + imitation)")
+    p.add_argument("--preset", required=True, help="test, cpu, gpu or paper")
+    p.add_argument("--robot", required=True, help="go2, b2 or h1_2")
+    p.add_argument("--from", required=True, metavar="RUN",
+                   help="the pretrained language run (or a pipeline RUN_DIR holding one)")  # fmt: skip
+    p.add_argument("--out", required=True)
+    p.add_argument("--max-minutes", type=float,
+                   help="stop after this long (checkpointed); the same command resumes")  # fmt: skip
+    p.add_argument("--locomotion-policy", metavar="DIR",
+                   help="physics mode: the frozen locomotion policy (default robots/ROBOT/policy)")  # fmt: skip
+    _add_set(p)
+    p.set_defaults(handler=cmd_train_navigation)
+
     evaluate = commands.add_parser("eval", help="evaluate a trained stage").add_subparsers(
         dest="eval_command", required=True)  # fmt: skip
     p = evaluate.add_parser("language", help="held-out phrasing metrics of a language run")
@@ -292,6 +332,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory (default: RUN/report)")
     _add_set(p)
     p.set_defaults(handler=cmd_eval_locomotion)
+    p = evaluate.add_parser("navigation", help="closed-loop object navigation on held-out scenes")
+    p.add_argument("--policy", required=True, help="'rules' (the rule teacher) or a language RUN directory")
+    p.add_argument("--robot", default="go2", help="go2, b2 or h1_2 (default go2)")
+    p.add_argument("--split", default="heldout", help="heldout (default) or train scenes")
+    p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
+    p.add_argument("--scenario", default="static", help="static, multigoal, moving, displaced or pushed")
+    p.add_argument("--kinematic", action="store_true", help="kinematic base instead of full physics")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scenes and the noise (default 0)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--locomotion-policy", metavar="DIR",
+                   help="physics mode: the locomotion policy (default robots/ROBOT/policy)")  # fmt: skip
+    p.set_defaults(handler=cmd_eval_navigation)
 
     p = commands.add_parser("predict", help="run the pretrained models on text or records")
     p.add_argument("run")
@@ -306,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=cmd_robots)
 
     p = commands.add_parser("bench", help="benchmarks")
-    p.add_argument("what", choices=("data", "language", "locomotion", "runtime"))
+    p.add_argument("what", choices=("data", "language", "locomotion", "navigation", "runtime"))
     p.add_argument("--out", metavar="FILE.json")
     _add_set(p)
     p.set_defaults(handler=cmd_bench)

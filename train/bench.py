@@ -258,9 +258,24 @@ def bench_locomotion(overrides: list[str], calls: int = 3) -> dict:
     return results
 
 
+def bench_navigation(overrides: list[str]) -> dict:
+    """Nav steps/s (one step = 0.1 s: 5 locomotion steps in physics mode) with the
+    rules policy, kinematic and full physics, and with the L2MM in the loop.
+
+    ``--set`` keys: ``envs`` (parallel scenes, default 4096; physics uses
+    ``physics_envs``, default 1024), ``steps`` (timed steps per call, default 100),
+    ``robot`` (go2), ``language`` (a language RUN for the L2MM figures; default
+    a randomly initialised base-size L2MM), ``locomotion_policy`` (a policy dir;
+    default robots/ROBOT/policy, else a random one, named in the output).
+    """
+    from lovon_jax.train import bench_navigation as nav_bench
+
+    return nav_bench.run(overrides)
+
+
 def run(what: str, overrides: list[str]) -> dict:
     benches = {"data": bench_data, "language": bench_language, "runtime": bench_runtime,
-               "locomotion": bench_locomotion}  # fmt: skip
+               "locomotion": bench_locomotion, "navigation": bench_navigation}  # fmt: skip
     return benches[what](overrides)
 
 
