@@ -44,8 +44,12 @@ from lovon_jax import executor as ex
 from lovon_jax import robots, rules
 
 from . import camera as cam
+from .navigation_rollout import make_rollout
 from .scenes import ROBOT_RADIUS, Scene
 from .scenes_geometry import circle_box_distance
+
+__all__ = ["NavAction", "NavConfig", "NavEnv", "NavRewardConfig", "NavState", "episode_success",
+           "make_l2mm_policy", "make_nav_env", "make_rollout", "rules_policy", "teacher_labels"]  # fmt: skip
 
 PERSON_CLEARANCE = 0.45  # m: a walking target keeps this far from the robot's footprint
 STAT_NAMES = (
@@ -225,7 +229,7 @@ def _tree_where(condition, a, b):
 class NavEnv:
     """Closed-loop navigation for one robot; ``reset`` and ``step`` are pure."""
 
-    def __init__(self, robot: str, config: NavConfig, locomotion_policy_dir=None):
+    def __init__(self, robot: str, config: NavConfig, locomotion_policy_dir=None, num_classes: int = 80):
         self.robot = robot
         self.config = config
         self.spec = robots.load_spec(robot)
@@ -233,7 +237,7 @@ class NavEnv:
         self.radius = ROBOT_RADIUS[robot]
         self.command_low = np.asarray(self.spec.command_low, np.float32)
         self.command_high = np.asarray(self.spec.command_high, np.float32)
-        self.num_classes = 80
+        self.num_classes = num_classes  # the detector's classes (the vocabulary's), for the smoother's vote
         self.physics = None
         if not config.kinematic:
             from .navigation_physics import PhysicsBase
@@ -449,7 +453,8 @@ class NavEnv:
         return stats, reward
 
 
-def make_nav_env(robot: str, config: NavConfig | None = None, locomotion_policy_dir=None) -> NavEnv:
+def make_nav_env(robot: str, config: NavConfig | None = None, locomotion_policy_dir=None,
+                 num_classes: int = 80) -> NavEnv:  # fmt: skip
     """The navigation env of a robot.
 
     Args:
@@ -458,12 +463,13 @@ def make_nav_env(robot: str, config: NavConfig | None = None, locomotion_policy_
         locomotion_policy_dir: physics mode: the frozen locomotion policy
             (``policy.json`` + ``policy.safetensors``); None: the one shipped at
             ``robots/<robot>/policy``.
+        num_classes: the number of detection classes (the vocabulary's; 80 COCO).
 
     Raises:
         lovon_jax.robots.UnknownRobotError: an unknown robot.
         FileNotFoundError / PolicyFileError: physics mode without a usable policy.
     """
-    return NavEnv(robot, config or NavConfig(), locomotion_policy_dir)
+    return NavEnv(robot, config or NavConfig(), locomotion_policy_dir, num_classes)
 
 
 def episode_success(state: NavState) -> Any:
@@ -474,37 +480,3 @@ def episode_success(state: NavState) -> Any:
     return (complete & (stats["false_successes"] == 0) & (stats["successes"] >= scene.num_subgoals)
             & (stats["falls"] == 0))  # fmt: skip
 
-
-def make_rollout(env: NavEnv, policy: Callable[[dict], NavAction], steps: int, record: bool = False):
-    """A jitted ``rollout(scenes, keys) -> (final state, trace)`` over a batch of scenes.
-
-    Args:
-        env: the env; policy: batched obs -> NavAction; steps: control steps.
-        record: also return per-step arrays [T, B, ...] (``pose``, the detection the
-            policy read, its states and motion, the goal's position, and in physics
-            mode ``qpos``) for plots and videos; else the trace is None.
-    """
-
-    def body(state: NavState, _):
-        action = policy(state.obs)
-        new = jax.vmap(env.step)(state, action)
-        if not record:
-            return new, None
-        goal = state.scene.goal_object[:, 0]
-        trace = {
-            "pose": state.pose, "motion": action.motion, "mission": state.obs["mission_in"],
-            "detected_class": state.obs["detected_class"],
-            "box": jnp.stack([state.obs[k] for k in ("conf", "cx", "cy", "w", "h")], -1),
-            "subgoal": state.executor.subgoal, "done": state.done,
-            "goal_pos": jnp.take_along_axis(state.scene.object_pos, goal[:, None, None], 1)[:, 0],
-        }  # fmt: skip
-        if env.physics is not None:
-            trace["qpos"] = state.loco.data.qpos
-        return new, trace
-
-    @jax.jit
-    def rollout(scenes, keys):
-        state = jax.vmap(env.reset)(scenes, keys)
-        return jax.lax.scan(body, state, None, length=steps)
-
-    return rollout

@@ -249,14 +249,17 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
         for obj in ([first] if first is not None else order):
             if len(targets) == want:
                 break
-            reason, length, view_xy = check_target(scene, mount, obj, *thresholds[objects.names[obj]], radius,
+            reason, length, _ = check_target(scene, mount, obj, *thresholds[objects.names[obj]], radius,
                                                    config, from_xy, grid)  # fmt: skip
             straight = np.linalg.norm(scene.object_pos[obj, :2] - start_xy)
             far_enough = config.start_distance[0] <= straight <= config.start_distance[1] and length >= 1.0
-            if reason is None and (targets or far_enough) and _direct(scene, mount, obj, grid, from_xy, view_xy):
+            if reason is not None:
+                continue
+            reach_xy = _direct(scene, mount, obj, grid, from_xy, thresholds[objects.names[obj]], config)
+            if reach_xy is not None and (targets or far_enough):
                 targets.append(obj)
                 legs.append(length)
-                from_xy = view_xy  # the next leg starts where this target was reached
+                from_xy = reach_xy  # the next leg starts where this target was reached
         if len(targets) == want:
             yaw = rng.uniform(-np.pi, np.pi)
             if scenario == "moving":  # the tracking protocol starts with the target in view
@@ -269,13 +272,29 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
     return None
 
 
-def _direct(scene: Scene, mount: cam.CameraMount, obj: int, grid, from_xy, view_xy) -> bool:
-    """LOVON's setting: the target can be found by turning on the spot (in range, in
-    line of sight) and reached by walking straight at it (a free straight path)."""
-    to = scene.object_pos[obj, :2] - from_xy
-    yaw = np.array([np.arctan2(to[1], to[0])])
-    visible = view_check(scene, mount, obj, np.asarray(from_xy)[None], yaw, 0.0, 0.0, 0.0, 7.0)[0]
-    return bool(visible) and segment_free(grid, np.asarray(from_xy), np.asarray(view_xy))
+def _direct(scene: Scene, mount: cam.CameraMount, obj: int, grid, from_xy, thresholds,
+            config: SceneConfig) -> np.ndarray | None:  # fmt: skip
+    """LOVON's setting: the target is seen from ``from_xy`` by turning on the spot (in
+    range, in line of sight), and walking straight at it reaches its thresholds before
+    anything is in the way (the rules steer at the box centre; they do not plan).
+
+    Returns:
+        Where the straight walk reaches the thresholds, or None.
+    """
+    target = scene.object_pos[obj, :2]
+    offset = target - np.asarray(from_xy)
+    distance = float(np.linalg.norm(offset))
+    along = np.arange(0.0, distance, config.grid / 2)
+    points = np.asarray(from_xy) + along[:, None] * offset / max(distance, 1e-9)
+    yaw = np.full(len(points), np.arctan2(offset[1], offset[0]))
+    seen = view_check(scene, mount, obj, points[:1], yaw[:1], 0.0, 0.0, 0.0, 7.0)[0]
+    reached = view_check(scene, mount, obj, points, yaw, *thresholds, config.threshold_margin, 7.0)
+    if not seen or not reached.any():
+        return None
+    first = int(np.argmax(reached))
+    if not segment_free(grid, points[0], points[first]):
+        return None
+    return points[first]
 
 
 def _scenario_events(rng, drawn: _Draw, robot: str, scenario: str, vocab: Vocabulary,

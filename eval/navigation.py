@@ -114,7 +114,7 @@ def run_episodes(choice: PolicyChoice, robot: str, split: str, scenario: str, ep
     query, ioe_accuracy = choice.query_classes(batch)
     batch = batch.replace(query_class=query)
     nav_config = nav.NavConfig(kinematic=kinematic, episode_length_s=episode_seconds(scenario, scene_config.max_subgoals))
-    env = nav.make_nav_env(robot, nav_config, locomotion_policy)
+    env = nav.make_nav_env(robot, nav_config, locomotion_policy, len(choice.vocab.classes))
     steps = nav_config.episode_steps
     rollout = nav.make_rollout(env, choice.policy(), steps, record=True)
     keys = jax.random.split(jax.random.PRNGKey(seed), episodes)

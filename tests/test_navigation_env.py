@@ -19,32 +19,17 @@ TOKENIZER = text.Tokenizer.from_vocabulary(VOCAB)
 STEPS = 300
 
 
-def _rollout(env, policy, steps):
-    @jax.jit
-    def run(batch, keys):
-        state = jax.vmap(env.reset)(batch, keys)
-
-        def body(state, _):
-            action = policy(state.obs)
-            new = jax.vmap(env.step)(state, action)
-            return new, (state.teacher, action, new.velocity, new.pose)
-
-        return jax.lax.scan(body, state, None, length=steps)
-
-    return run
-
-
 @pytest.fixture(scope="module")
 def kinematic():
     batch, _ = scenes.generate_scenes("go2", "heldout", "static", 4, 0, VOCAB, TOKENIZER)
     env = nav.make_nav_env("go2")
     keys = jax.random.split(jax.random.PRNGKey(0), 4)
-    final, trace = _rollout(env, nav.rules_policy, STEPS)(jax.tree.map(jnp.asarray, batch), keys)
+    final, trace = nav.make_rollout(env, nav.rules_policy, STEPS, record=True)(jax.tree.map(jnp.asarray, batch), keys)
     return env, batch, final, trace
 
 
 def test_the_rule_teacher_finds_targets_in_a_short_kinematic_rollout(kinematic) -> None:
-    env, _batch, final, (teacher, action, velocity, _pose) = kinematic
+    env, _batch, final, trace = kinematic
     success = np.asarray(nav.episode_success(final))
     assert success.sum() >= 2, final.stats
     assert np.all(np.asarray(final.stats["invalid"]) == 0) and np.all(np.asarray(final.stats["nonfinite"]) == 0)
@@ -53,8 +38,9 @@ def test_the_rule_teacher_finds_targets_in_a_short_kinematic_rollout(kinematic) 
     for leaf in jax.tree.leaves(final.obs):
         assert np.isfinite(np.asarray(leaf, np.float64)).all()
     # the teacher reports exactly the rules' labels of what the policy saw (here: the same rules)
-    np.testing.assert_array_equal(teacher.mission_state, action.mission_state)
-    np.testing.assert_allclose(teacher.motion, action.motion)
+    np.testing.assert_array_equal(trace["teacher_mission"], trace["action_mission"])
+    np.testing.assert_allclose(trace["teacher_motion"], trace["motion"])
+    velocity = trace["velocity"]
     # the command is clamped to the spec: the lagged velocity never leaves the ranges
     assert np.all(np.asarray(velocity) <= env.command_high + 1e-5)
     assert np.all(np.asarray(velocity) >= env.command_low - 1e-5)
@@ -105,7 +91,10 @@ def test_full_physics_rollout_on_two_scenes(tmp_path, kinematic) -> None:
     policy_dir = save_random_policy(tmp_path / "policy", "go2", gain=0.5)
     env = nav.make_nav_env("go2", nav.NavConfig(kinematic=False), policy_dir)
     two = jax.tree.map(lambda x: jnp.asarray(x[:2]), batch)
-    final, (_teacher, _action, velocity, pose) = _rollout(env, nav.rules_policy, 4)(two, jax.random.split(jax.random.PRNGKey(0), 2))
+    rollout = nav.make_rollout(env, nav.rules_policy, 4, record=True)
+    final, trace = rollout(two, jax.random.split(jax.random.PRNGKey(0), 2))
+    pose, velocity = trace["pose"], trace["velocity"]
+    assert np.isfinite(trace["qpos"]).all()
     assert env.physics.substeps == 5
     assert np.isfinite(np.asarray(pose)).all() and np.isfinite(np.asarray(velocity)).all()
     assert set(final.obs) == set(env.reset(_single(batch), jax.random.PRNGKey(0)).obs)
