@@ -221,6 +221,7 @@ class _Draw(NamedTuple):
     names: tuple[str, ...]
     family: str
     targets: tuple[int, ...]
+    reach: tuple[np.ndarray, ...]  # where the straight walk reaches each target
 
 
 def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config: SceneConfig,
@@ -245,7 +246,7 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
     first = objects.names.index("person") if scenario == "moving" else None
     for _ in range(8):  # start poses
         start_xy = grid.centres[tuple(free[rng.integers(len(free))])]
-        targets, legs, from_xy = [], [], start_xy
+        targets, legs, reach, from_xy = [], [], [], start_xy
         for obj in ([first] if first is not None else order):
             if len(targets) == want:
                 break
@@ -259,6 +260,7 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
             if reach_xy is not None and (targets or far_enough):
                 targets.append(obj)
                 legs.append(length)
+                reach.append(reach_xy)
                 from_xy = reach_xy  # the next leg starts where this target was reached
         if len(targets) == want:
             yaw = rng.uniform(-np.pi, np.pi)
@@ -267,7 +269,7 @@ def _draw(rng, robot: str, split: str, scenario: str, vocab: Vocabulary, config:
                 yaw = np.arctan2(to[1], to[0]) + rng.uniform(-0.3, 0.3)
             scene = scene.replace(start=np.array([*start_xy, yaw], np.float32),
                                   shortest_path=np.pad(np.float32(legs), (0, config.max_subgoals - want)))  # fmt: skip
-            drawn = _Draw(scene, tuple(objects.names), family, tuple(targets))
+            drawn = _Draw(scene, tuple(objects.names), family, tuple(targets), tuple(reach))
             return _scenario_events(rng, drawn, robot, scenario, vocab, config, control_dt)
     return None
 
@@ -315,7 +317,7 @@ def _scenario_events(rng, drawn: _Draw, robot: str, scenario: str, vocab: Vocabu
                 others.half.append(scene.object_half[j])
                 others.yaw.append(scene.object_yaw[j])
                 others.blocks.append(bool(scene.object_blocks[j]))
-        for _ in range(10):
+        for _ in range(20):
             spot = free_spot(rng, drawn.names[target], layout, others)
             if spot is None:
                 return None
@@ -323,9 +325,14 @@ def _scenario_events(rng, drawn: _Draw, robot: str, scenario: str, vocab: Vocabu
             if np.linalg.norm(spot[0][:2] - scene.object_pos[target, :2]) < 1.5:
                 continue
             thr = next((c.w_threshold, c.h_threshold) for c in vocab.classes if c.name == drawn.names[target])
-            reason, length, _ = check_target(moved, cam.camera_mount(robot), target, *thr, ROBOT_RADIUS[robot],
-                                             config)  # fmt: skip
-            if reason is None:
+            mount = cam.camera_mount(robot)
+            grid = occupancy_grid(moved, ROBOT_RADIUS[robot], config.grid)
+            reason, length, _ = check_target(moved, mount, target, *thr, ROBOT_RADIUS[robot], config, grid=grid)
+            # found again by turning and walking straight, from the start or where it was
+            refound = reason is None and all(
+                _direct(moved, mount, target, grid, xy, thr, config) is not None
+                for xy in (scene.start[:2], drawn.reach[0]))  # fmt: skip
+            if refound:
                 scene = scene.replace(
                     displace_step=np.int32(round(rng.uniform(*config.displace_time) / control_dt)),
                     displace_pos=spot[0].astype(np.float32),
