@@ -286,12 +286,17 @@ class NavEnv:
             follow=scene.follow[k], num_subgoals=scene.num_subgoals, command_low=self.command_low,
             command_high=self.command_high, xp=jnp,
         )  # fmt: skip
-        # the camera frame of this step was taken at the pose before the motion
+        # The camera frame of this step was taken at the pose before the motion (one
+        # frame of latency). A new sub-goal's instruction goes to the IOE first, so the
+        # detector is already asked for its class and the perception starts afresh.
+        k_next = jnp.minimum(executor.subgoal, scene.num_subgoals - 1)
         cam_pos, cam_rot = self._camera(state, state.pose)
-        raw = self._detect(key_det, scene, cam_pos, cam_rot, k, state.velocity[2])
+        raw = self._detect(key_det, scene, cam_pos, cam_rot, k_next, state.velocity[2])
         sharp = cam.sharpness(key_sharp, c.camera, state.velocity[2],
                               jnp.linalg.norm(state.velocity[:2]), state.tilt_rate)  # fmt: skip
-        perception, cls, box = cam.perceive(state.perception, raw, sharp, c.camera, self.num_classes, jnp)
+        fresh = cam.initial_perception((), c.camera, jnp)
+        memory = _tree_where(k_next != k, fresh, state.perception)
+        perception, cls, box = cam.perceive(memory, raw, sharp, c.camera, self.num_classes, jnp)
         goal_view = self._goal_view(scene, state.pose, cam_pos, cam_rot, k)
         pose, velocity, tilt, loco, collided, fell = self._move(state, command)
         scene, walked = self._move_objects(scene, state.step + 1, state.walked, pose)
