@@ -159,11 +159,14 @@ class _Feet(NamedTuple):
 
 
 def sample_command(
-    key: jax.Array, low: jax.Array, high: jax.Array, zero_prob: float
+    key: jax.Array, low: jax.Array, high: jax.Array, zero_prob: float, turn_prob: float = 0.0
 ) -> jax.Array:
-    """A (vx, vy, wz) command [3], uniform in [low, high], or zeros with zero_prob."""
-    key_value, key_zero = jax.random.split(key)
+    """A (vx, vy, wz) command [3], uniform in [low, high]; zeros with zero_prob; else
+    with turn_prob a turn on the spot (vx = vy = 0)."""
+    key_value, key_zero, key_turn = jax.random.split(key, 3)
     value = jax.random.uniform(key_value, (3,), minval=low, maxval=high)
+    turn = jax.random.bernoulli(key_turn, turn_prob)
+    value = jnp.where(turn, value * jnp.asarray([0.0, 0.0, 1.0]), value)
     return jnp.where(jax.random.bernoulli(key_zero, zero_prob), 0.0, value)
 
 
@@ -279,7 +282,8 @@ class LocomotionEnv:
         data = self._data0.replace(qpos=qpos, qvel=qvel, ctrl=ctrl)
         domain = self.sample_domain(key_domain)
         command = sample_command(
-            key_command, self._command_low, self._command_high, c.zero_command_prob
+            key_command, self._command_low, self._command_high, c.zero_command_prob,
+            c.turn_in_place_prob,
         )
         last_action = jnp.zeros(self.action_size, jnp.float32)
         contact = jnp.asarray(self._home_contact)
@@ -335,6 +339,7 @@ class LocomotionEnv:
                 self._command_low,
                 self._command_high,
                 self.config.zero_command_prob,
+                self.config.turn_in_place_prob,
             ),
             state.command,
         )

@@ -159,6 +159,8 @@ class EnvConfig:
         episode_length_s: time limit of an episode, s (then ``truncated``).
         command_resample_s: a new command is drawn every this many seconds.
         zero_command_prob: probability that a drawn command is (0, 0, 0) (standing).
+        turn_in_place_prob: probability that a drawn (non-zero) command turns on the
+            spot (vx = vy = 0), as LOVON's search does.
         noise_level: multiplies every observation-noise amplitude (0 = no noise).
         noise_ang_vel: base angular velocity noise amplitude, rad/s.
         noise_gravity: projected gravity noise amplitude (unit vector).
@@ -188,6 +190,7 @@ class EnvConfig:
     episode_length_s: float = 20.0
     command_resample_s: float = 10.0
     zero_command_prob: float = 0.1
+    turn_in_place_prob: float = 0.0
     noise_level: float = 1.0
     noise_ang_vel: float = 0.2
     noise_gravity: float = 0.05
@@ -231,5 +234,6 @@ def check_config(config: EnvConfig, base_mass: float) -> None:
             f"EnvConfig: base mass {base_mass:.3f} kg x {config.mass_scale_range[0]} "
             f"+ {config.added_base_mass_range[0]} kg = {lightest:.3f} kg must be positive"
         )
-    if not 0.0 <= config.zero_command_prob <= 1.0:
-        raise ValueError(f"EnvConfig.zero_command_prob = {config.zero_command_prob}")
+    for name in ("zero_command_prob", "turn_in_place_prob"):
+        if not 0.0 <= getattr(config, name) <= 1.0:
+            raise ValueError(f"EnvConfig.{name} = {getattr(config, name)} must be in [0, 1]")

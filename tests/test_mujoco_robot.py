@@ -245,8 +245,6 @@ def test_mujoco_matches_the_mjx_env(policy_dir) -> None:
 
 def test_shipped_go2_policy_walks() -> None:
     """The shipped Go2 policy walks 10 s at 0.5 m/s forward on plain MuJoCo (CPU)."""
-    if not (SHIPPED_GO2 / "policy.json").is_file():
-        pytest.skip("robots/go2/policy not shipped yet")
     seconds, speed, settle_s = 10.0, 0.5, 1.0
     with mr.MujocoRobot.from_policy_dir(SHIPPED_GO2) as sim:
         start = sim.reset().position

@@ -28,7 +28,7 @@ from lovon_jax import config as config_lib
 from lovon_jax import robots
 from lovon_jax.runtime.locomotion_policy import save_policy
 
-from . import ppo, ppo_loop
+from . import checkpoint, ppo, ppo_loop
 from .presets import LocomotionConfig
 from .pretrain import _printer, make_mesh
 
@@ -80,6 +80,16 @@ def export_policy(out: Path, env: LocomotionEnv, params: ppo.PolicyParams) -> Pa
     )
 
 
+def start_from(state: ppo.TrainingState, run: Path, log) -> ppo.TrainingState:
+    """``state`` with the parameters of ``run``'s last checkpoint (fresh optimiser and counters)."""
+    manager = checkpoint.manager(run / "checkpoints")
+    if manager.latest_step() is None:
+        raise FileNotFoundError(f"init_from {run}: no checkpoints/ to start from")
+    restored = checkpoint.restore(manager, state)
+    log(f"starting from {run} ({float(restored.env_steps):,.0f} env steps)")
+    return state.replace(params=restored.params)
+
+
 def train_locomotion(
     config: LocomotionConfig,
     robot: str,
@@ -113,6 +123,8 @@ def train_locomotion(
     networks = ppo.make_networks(config.ppo, env.observation_size, env.action_size)
     optimizer = ppo.make_optimizer(config.ppo)
     state = ppo.init_training_state(config.ppo, networks, env.observation_size, optimizer)
+    if config.init_from and checkpoint.manager(out / "checkpoints").latest_step() is None:
+        state = start_from(state, Path(config.init_from), log)
     log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
         f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
     state, run = ppo_loop.run_calls(out, state, env_fns, networks, optimizer, config.ppo, mesh,

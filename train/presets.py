@@ -163,10 +163,14 @@ class LocomotionConfig:
     Attributes:
         env: the env (rewards, command resampling, randomisation, pushes).
         ppo: PPO's hyper-parameters, the networks' sizes and the schedule.
+        init_from: a locomotion run whose last checkpoint (policy, value function,
+            normaliser; same network sizes) starts this one, to fine-tune a trained
+            policy; None starts from scratch.
     """
 
     env: EnvConfig = EnvConfig()
     ppo: PPOConfig = PPOConfig()
+    init_from: str | None = None
 
 
 _TINY_PPO = PPOConfig(num_envs=8, unroll_length=4, num_minibatches=2, num_updates_per_batch=1,
