@@ -99,6 +99,24 @@ def cmd_train_language(args) -> int:
     return 0
 
 
+def cmd_train_pipeline(args) -> int:
+    from lovon_jax.config import apply_overrides
+    from lovon_jax.robots import load_spec
+    from lovon_jax.train.pipeline import pipeline_preset, run_pipeline
+    from lovon_jax.train.presets import PRESET_NAMES
+
+    missing = [f"--{n}" for n in ("preset", "robot", "out") if getattr(args, f"pipeline_{n}") is None]
+    if missing:
+        raise UsageError(f"lovon train needs {', '.join(missing)} (or a stage: language, locomotion, "
+                         "navigation; see lovon train --help)")  # fmt: skip
+    if args.pipeline_preset not in PRESET_NAMES:
+        raise UsageError(f"unknown preset {args.pipeline_preset!r}: choose one of {', '.join(PRESET_NAMES)}")
+    load_spec(args.pipeline_robot)
+    config = apply_overrides(pipeline_preset(args.pipeline_preset, args.pipeline_robot), args.pipeline_set)
+    run_pipeline(config, args.pipeline_robot, args.pipeline_out)
+    return 0
+
+
 def cmd_train_locomotion(args) -> int:
     from lovon_jax.config import apply_overrides
     from lovon_jax.robots import load_spec
@@ -284,8 +302,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_classes(p)
     p.set_defaults(handler=cmd_data_stats)
 
-    train = commands.add_parser("train", help="train a stage").add_subparsers(
-        dest="train_command", required=True)  # fmt: skip
+    pipeline = commands.add_parser(
+        "train", help="the whole pipeline (no stage named), or one stage",
+        description="`lovon train --preset P --robot R --out RUN_DIR` runs every stage: data, "
+                    "language, locomotion, navigation, eval, bundle; `lovon train STAGE ...` runs one.")  # fmt: skip
+    pipeline.add_argument("--preset", dest="pipeline_preset", help="test, cpu, gpu or paper")
+    pipeline.add_argument("--robot", dest="pipeline_robot", help="go2, b2 or h1_2")
+    pipeline.add_argument("--out", dest="pipeline_out", metavar="RUN_DIR")
+    pipeline.add_argument("--set", dest="pipeline_set", action="append", default=[], metavar="FIELD=VALUE",
+                          help="override a field, e.g. --set language.optim.epochs=1 --set eval.episodes=20")  # fmt: skip
+    pipeline.set_defaults(handler=cmd_train_pipeline)
+    train = pipeline.add_subparsers(dest="train_command", required=False)
     p = train.add_parser("language", help="pretrain the L2MM and the IOE")
     p.add_argument("--preset", required=True, help="test, cpu, gpu or paper")
     p.add_argument("--out", required=True)

@@ -411,22 +411,36 @@ class LanguageRun:
     params: Any
 
 
-def find_language_dir(run: str | Path) -> Path:
-    """Accepts a language stage directory or a pipeline RUN_DIR."""
+def _stage(directory: Path) -> str | None:
+    path = directory / "config.json"
+    return json.loads(path.read_text()).get("stage") if path.exists() else None
+
+
+def find_language_dir(run: str | Path, finetuned: bool = False) -> Path:
+    """The directory of a trained L2MM and IOE.
+
+    Accepts a language stage, a navigation (fine-tuning) stage, or a pipeline
+    RUN_DIR; for a RUN_DIR, ``finetuned`` picks its navigation stage when that has
+    finished (else its language stage).
+    """
     run = Path(run)
-    for candidate in (run, run / "language"):
-        config_path = candidate / "config.json"
-        if config_path.exists() and json.loads(config_path.read_text()).get("stage") == "language":
-            if not (candidate / "best").exists():
+    candidates = [run, run / "navigation", run / "language"] if finetuned else [run, run / "language"]
+    for candidate in candidates:
+        if _stage(candidate) in ("language", "navigation"):
+            if (candidate / "best").exists():
+                return candidate
+            if candidate == run or _stage(candidate) == "language":
                 raise FileNotFoundError(f"{candidate}: training has not finished (no best/); "
-                                        "run `lovon train language` again to resume it")  # fmt: skip
-            return candidate
+                                        f"run `lovon train {_stage(candidate)}` again to resume it")  # fmt: skip
     raise FileNotFoundError(f"{run}: neither a language run nor a pipeline RUN_DIR with one")
 
 
-def load_language_run(run: str | Path, dtype: Any = jnp.float32) -> LanguageRun:
-    path = find_language_dir(run)
-    stored = json.loads((path / "config.json").read_text())
+def load_language_run(run: str | Path, dtype: Any = jnp.float32, finetuned: bool = False) -> LanguageRun:
+    """A trained L2MM and IOE (see :func:`find_language_dir`); a navigation stage keeps
+    its language stage's config in ``language_config.json``."""
+    path = find_language_dir(run, finetuned)
+    config_file = "language_config.json" if _stage(path) == "navigation" else "config.json"
+    stored = json.loads((path / config_file).read_text())
     config = config_lib.from_dict(LanguageConfig, stored["config"])
     vocab = Vocabulary.from_json(json.loads((path / "vocab.json").read_text()), str(path / "vocab.json"))
     tokenizer = text.Tokenizer.from_vocabulary(vocab)

@@ -1,0 +1,247 @@
+"""The whole training in one command: ``lovon train --preset P --robot R --out RUN_DIR``.
+
+Stages, each a directory of RUN_DIR, each skipped when its output exists and
+resumed when it was cut (every stage checkpoints as it goes):
+
+    data/        the synthetic instruction dataset          (lovon data generate)
+    language/    L2MM + IOE pretraining                     (lovon train language)
+    locomotion/  the robot's walking policy: trained with PPO, or the policy shipped
+                 in robots/R/policy copied in (``locomotion_source``)
+    navigation/  the L2MM fine-tuned in closed loop          (lovon train navigation)
+    eval/        held-out scenes, every scenario             (lovon eval navigation)
+    bundle/      the export for the robot runtime            (lovon export)
+
+The end is a summary table (``RUN_DIR/summary.md`` and ``summary.json``) with the
+report's path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+import time
+from pathlib import Path
+
+from lovon_jax import config as config_lib
+from lovon_jax import robots
+
+from .presets import (
+    LanguageConfig,
+    LocomotionConfig,
+    NavigationConfig,
+    language_preset,
+    locomotion_preset,
+    navigation_preset,
+)
+from .pretrain import _printer
+
+SCENARIOS = ("static", "multigoal", "moving", "displaced", "pushed")
+
+
+@dataclasses.dataclass(frozen=True)
+class PipelineEvalConfig:
+    """The held-out evaluation at the end of the pipeline.
+
+    Attributes:
+        episodes: episodes per scenario.
+        scenarios: the scenarios evaluated.
+        kinematic: evaluate on the kinematic base instead of full physics.
+        seed: the held-out scenes' seed.
+        video: render one episode per scenario.
+    """
+
+    episodes: int = 100
+    scenarios: tuple[str, ...] = SCENARIOS
+    kinematic: bool = False
+    seed: int = 0
+    video: bool = True
+
+
+@dataclasses.dataclass(frozen=True)
+class PipelineConfig:
+    """Every stage's config (``--set language.optim.epochs=1``, ``eval.episodes=20``, ...).
+
+    Attributes:
+        language, locomotion, navigation: the stages' configs.
+        locomotion_source: ``train`` (PPO on MJX) or ``shipped`` (robots/R/policy).
+        eval: the held-out evaluation.
+    """
+
+    language: LanguageConfig = LanguageConfig()
+    locomotion: LocomotionConfig = LocomotionConfig()
+    navigation: NavigationConfig = NavigationConfig()
+    locomotion_source: str = "train"
+    eval: PipelineEvalConfig = PipelineEvalConfig()
+
+    def __post_init__(self):
+        if self.locomotion_source not in ("train", "shipped"):
+            raise config_lib.ConfigError(
+                f"locomotion_source must be 'train' or 'shipped', got {self.locomotion_source!r}"
+            )
+        unknown = set(self.eval.scenarios) - set(SCENARIOS)
+        if unknown:
+            raise config_lib.ConfigError(f"eval.scenarios: unknown {sorted(unknown)}; use {SCENARIOS}")
+
+
+_EVAL = {
+    "test": PipelineEvalConfig(episodes=2, scenarios=("static", "moving"), video=False),
+    "cpu": PipelineEvalConfig(episodes=20),
+    "gpu": PipelineEvalConfig(episodes=100),
+    "paper": PipelineEvalConfig(episodes=100),
+}
+
+
+def pipeline_preset(name: str, robot: str) -> PipelineConfig:
+    """The stages' presets of one name; the cpu preset uses the shipped walking policy."""
+    return PipelineConfig(
+        language=language_preset(name),
+        locomotion=locomotion_preset(name, robot),
+        navigation=navigation_preset(name),
+        locomotion_source="shipped" if name == "cpu" else "train",
+        eval=_EVAL[name],
+    )
+
+
+def _done(path: Path) -> bool:
+    return (path / "summary.json").exists()
+
+
+def _locomotion_stage(config: PipelineConfig, robot: str, out: Path, log) -> dict:
+    from lovon_jax.runtime.locomotion_policy import load_policy
+
+    from .locomotion import train_locomotion
+
+    if config.locomotion_source == "train":
+        return train_locomotion(config.locomotion, robot, out)
+    shipped = robots.robot_dir(robot) / "policy"
+    policy = load_policy(shipped)  # checks the files' checksum and version
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copytree(shipped, out / "policy", dirs_exist_ok=True)
+    record = {"stage": "locomotion", "robot": robot, "source": str(shipped),
+              "config": config_lib.to_dict(config.locomotion)}  # fmt: skip
+    (out / "config.json").write_text(json.dumps(record, indent=2, sort_keys=True))
+    summary = {"stage": "locomotion", "robot": robot, "source": "shipped",
+               "hidden_sizes": policy.meta["hidden_sizes"]}  # fmt: skip
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    log(f"locomotion: the shipped {robot} policy ({shipped})")
+    return summary
+
+
+def _eval_stage(config: PipelineEvalConfig, robot: str, run_dir: Path, out: Path) -> dict:
+    from lovon_jax.eval.navigation import NavEvalConfig, evaluate_navigation
+
+    results = {}
+    for scenario in config.scenarios:
+        target = out / scenario
+        if not (target / "results.json").exists():
+            evaluate_navigation(str(run_dir / "navigation"), robot, "heldout", scenario,
+                                config.episodes, config.kinematic, config.seed, target,
+                                run_dir / "locomotion" / "policy",
+                                NavEvalConfig(video=config.video))  # fmt: skip
+        results[scenario] = json.loads((target / "results.json").read_text())
+    summary = {"stage": "eval", "scenarios": results}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def summary_table(stages: dict, eval_summary: dict, run_dir: Path) -> str:
+    lines = ["| stage | seconds | result |", "| --- | ---: | --- |"]
+    for name, (seconds, note) in stages.items():
+        lines.append(f"| {name} | {seconds:.0f} | {note} |")
+    lines += ["", "| scenario (held-out) | episodes | success | 95 % CI | SPL | time to reach (s) |",
+              "| --- | ---: | ---: | --- | ---: | ---: |"]  # fmt: skip
+    for scenario, r in eval_summary["scenarios"].items():
+        lo, hi = r["success_ci95"]
+        reach = r["time_to_reach_s"]
+        lines.append(f"| {scenario} | {r['episodes']} | {r['success_rate']:.3f} | [{lo:.3f}, {hi:.3f}] "
+                     f"| {r['spl']:.3f} | {'-' if reach is None else f'{reach:.1f}'} |")  # fmt: skip
+    lines += ["", f"Reports: {run_dir / 'eval'}/<scenario>/report.md; bundle: {run_dir / 'bundle'}"]
+    return "\n".join(lines) + "\n"
+
+
+def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progress: bool = True) -> dict:
+    """Runs every stage that has not finished; returns the summary (also on disk)."""
+    from lovon_jax import dataset
+    from lovon_jax.export import export_run
+    from lovon_jax.vocab import load_vocabulary
+
+    from .finetune import train_navigation
+    from .pretrain import train_language
+
+    robots.load_spec(robot)
+    run_dir = Path(run_dir)
+    log = _printer(progress)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    stored = {"stage": "pipeline", "robot": robot, "config": config_lib.to_dict(config)}
+    path = run_dir / "config.json"
+    if path.exists() and json.loads(path.read_text()) != json.loads(json.dumps(stored)):
+        raise config_lib.ConfigError(f"{run_dir} holds a pipeline with another robot or config; "
+                                     "resume it with the same flags, or choose a new --out")  # fmt: skip
+    path.write_text(json.dumps(stored, indent=2, sort_keys=True))
+    stages: dict[str, tuple[float, str]] = {}
+
+    def stage(name: str, done: bool, work, note) -> None:
+        started = time.perf_counter()
+        if done:
+            log(f"[{name}] done before, skipped")
+        else:
+            log(f"[{name}] running")
+            work()
+        stages[name] = (time.perf_counter() - started, note())
+
+    data = config.language.data
+    data_dir = run_dir / "data"
+
+    def make_data():
+        vocab = load_vocabulary(config.language.classes)
+        columns = dataset.generate(vocab, data.num_samples, data.seed, "train", data.generator, progress)
+        dataset.write_columns(columns, data_dir, vocab, {"seed": data.seed, "split": "train"})
+
+    stage("data", (data_dir / "meta.json").exists(), make_data, lambda: f"{data.num_samples:,} samples")
+    language_dir = run_dir / "language"
+    stage("language", _done(language_dir), lambda: train_language(config.language, language_dir, str(data_dir), progress),
+          lambda: _note(language_dir, lambda s: f"val mission {s['final_val'].get('val/acc/mission', 0):.4f}"))  # fmt: skip
+    locomotion_dir = run_dir / "locomotion"
+    stage("locomotion", _done(locomotion_dir), lambda: _locomotion_stage(config, robot, locomotion_dir, log),
+          lambda: _note(locomotion_dir, lambda s: s.get("source", f"{s.get('env_steps', 0):,} env steps")))  # fmt: skip
+    navigation_dir = run_dir / "navigation"
+    stage("navigation", _done(navigation_dir),
+          lambda: train_navigation(config.navigation, run_dir, robot, navigation_dir, progress,
+                                   locomotion_policy_dir=locomotion_dir / "policy"),
+          lambda: _note(navigation_dir, lambda s: f"held-out mission drop {s['heldout_drop_points']:.2f} points"))  # fmt: skip
+    eval_dir = run_dir / "eval"
+    eval_summary = {}
+
+    def evaluate():
+        eval_summary.update(_eval_stage(config.eval, robot, run_dir, eval_dir))
+
+    stage("eval", _done(eval_dir) and _eval_complete(eval_dir, config.eval), evaluate,
+          lambda: f"{len(config.eval.scenarios)} scenarios x {config.eval.episodes} episodes")  # fmt: skip
+    if not eval_summary:
+        eval_summary.update(json.loads((eval_dir / "summary.json").read_text()))
+    bundle_dir = run_dir / "bundle"
+    stage("export", (bundle_dir / "manifest.json").exists(), lambda: export_run(run_dir, bundle_dir, robot),
+          lambda: str(bundle_dir))  # fmt: skip
+    table = summary_table(stages, eval_summary, run_dir)
+    (run_dir / "summary.md").write_text(table)
+    summary = {"stage": "pipeline", "robot": robot, "stages": {k: {"seconds": round(v[0], 1), "result": v[1]}
+               for k, v in stages.items()}, "eval": {s: {k: r[k] for k in ("success_rate", "success_ci95", "spl")}
+               for s, r in eval_summary["scenarios"].items()}, "report": str(eval_dir)}  # fmt: skip
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(table)
+    return summary
+
+
+def _eval_complete(eval_dir: Path, config: PipelineEvalConfig) -> bool:
+    return all((eval_dir / s / "results.json").exists() for s in config.scenarios)
+
+
+def _note(directory: Path, describe) -> str:
+    path = directory / "summary.json"
+    if not path.exists():
+        return "not finished"
+    try:
+        return describe(json.loads(path.read_text()))
+    except (KeyError, TypeError, ValueError):
+        return "finished"
