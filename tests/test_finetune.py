@@ -1,0 +1,94 @@
+"""Fine-tuning the L2MM in closed loop: the hybrid action distribution, and the stage
+on the kinematic base (cut, resumed, loadable as a language run)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from lovon_jax.config import ConfigError, apply_overrides
+from lovon_jax.train.l2mm_policy import ACTION_SIZE, PARAM_SIZE, HybridDistribution
+from lovon_jax.train.presets import navigation_preset
+
+
+def _params(key, batch=4):
+    p = jax.random.normal(key, (batch, PARAM_SIZE))
+    return p.at[:, 3:6].set(jnp.log(0.3))  # log std
+
+
+def test_hybrid_log_prob_matches_sampling_frequencies() -> None:
+    dist = HybridDistribution()
+    p = _params(jax.random.PRNGKey(0), batch=1)
+    samples = jax.vmap(lambda k: dist.sample_no_postprocessing(p, k))(jax.random.split(jax.random.PRNGKey(1), 20000))
+    samples = samples[:, 0]
+    assert samples.shape == (20000, ACTION_SIZE)
+    mission = np.asarray(samples[:, 3]).astype(int)
+    freq = np.bincount(mission, minlength=4) / len(mission)
+    expected = np.asarray(jax.nn.softmax(p[0, 6:10]))
+    np.testing.assert_allclose(freq, expected, atol=0.02)
+    motion = np.asarray(samples[:, :3])
+    np.testing.assert_allclose(motion.mean(0), np.asarray(p[0, :3]), atol=0.02)
+    np.testing.assert_allclose(motion.std(0), 0.3, atol=0.02)
+    # log_prob is a normalised density: E[-log p] is the entropy
+    neg_log_prob = -np.asarray(dist.log_prob(p, samples)).mean()
+    assert neg_log_prob == pytest.approx(float(dist.entropy(p, None)[0]), abs=0.05)
+
+
+def test_hybrid_kl_is_zero_for_itself_and_positive_otherwise() -> None:
+    dist = HybridDistribution()
+    p, q = _params(jax.random.PRNGKey(2)), _params(jax.random.PRNGKey(3))
+    np.testing.assert_allclose(dist.create_dist(p).kl_divergence(dist.create_dist(p)), 0.0, atol=1e-6)
+    assert np.all(np.asarray(dist.create_dist(p).kl_divergence(dist.create_dist(q))) > 0)
+    mode = dist.mode(p)
+    assert np.all(mode[:, 3] == np.argmax(p[:, 6:10], -1))
+
+
+@pytest.fixture(scope="module")
+def navigation_run(language_run: Path, tmp_path_factory) -> tuple[Path, dict, dict]:
+    from lovon_jax.train.finetune import train_navigation
+
+    out = tmp_path_factory.mktemp("navigation") / "run"
+    config = apply_overrides(navigation_preset("test"), ["nav.kinematic=true"])
+    first = train_navigation(config, language_run, "go2", out, progress=False, max_seconds=0.0)
+    second = train_navigation(config, language_run, "go2", out, progress=False)
+    return out, first, second
+
+
+def test_cut_fine_tuning_resumes_and_tracks_heldout_accuracy(navigation_run) -> None:
+    out, first, second = navigation_run
+    config = navigation_preset("test").ppo
+    assert not first["finished"] and second["finished"]
+    assert second["env_steps"] == config.num_calls * config.steps_per_call
+    records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert [r["call"] for r in records] == list(range(config.num_calls))
+    for record in records:
+        for key in ("heldout/mission", "loss/imitation_loss", "loss/grounding_loss", "loss/policy_loss"):
+            assert np.isfinite(record[key]), key
+    assert 0.0 <= second["heldout_finetuned"]["heldout/mission"] <= 1.0
+    assert "heldout_drop_points" in second
+
+
+def test_fine_tuned_run_loads_as_a_language_run(navigation_run, language_run: Path) -> None:
+    from lovon_jax.train.pretrain import load_language_run
+
+    out = navigation_run[0]
+    tuned, pretrained = load_language_run(out), load_language_run(language_run)
+    assert tuned.config == pretrained.config
+    leaves = zip(jax.tree.leaves(tuned.params["ioe"]), jax.tree.leaves(pretrained.params["ioe"]))
+    assert all(np.array_equal(a, b) for a, b in leaves)  # the IOE is not fine-tuned
+    moved = [not np.array_equal(a, b) for a, b in
+             zip(jax.tree.leaves(tuned.params["l2mm"]), jax.tree.leaves(pretrained.params["l2mm"]))]  # fmt: skip
+    assert any(moved)  # the L2MM was trained
+
+
+def test_another_config_is_refused(navigation_run, language_run: Path) -> None:
+    from lovon_jax.train.finetune import train_navigation
+
+    other = apply_overrides(navigation_preset("test"), ["nav.kinematic=true", "beta=3.0"])
+    with pytest.raises(ConfigError, match="another robot"):
+        train_navigation(other, language_run, "go2", navigation_run[0], progress=False)
