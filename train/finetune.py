@@ -257,7 +257,8 @@ def train_navigation(
     out = Path(out)
     log = _printer(progress)
     language = load_language_run(from_run)
-    env = make_nav_env(robot, config.nav, locomotion_policy_dir)  # an unknown robot fails here
+    env = make_nav_env(robot, config.nav, locomotion_policy_dir,  # an unknown robot fails here
+                       len(language.vocab.classes))  # fmt: skip
     _write_config(out, robot, config, language)
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)

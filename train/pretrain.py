@@ -446,5 +446,5 @@ def load_language_run(run: str | Path, dtype: Any = jnp.float32, finetuned: bool
     tokenizer = text.Tokenizer.from_vocabulary(vocab)
     models = build_models(tokenizer.vocab_size, text.class_tokens(tokenizer, vocab.class_names),
                           config.l2mm, config.ioe, dtype)  # fmt: skip
-    params = checkpoint.load_params(path / "best")
+    params = jax.tree.map(jnp.asarray, checkpoint.load_params(path / "best"))  # device arrays, never NumPy
     return LanguageRun(path, config, vocab, tokenizer, models, params)
