@@ -5,7 +5,8 @@
 navigation scenes (``envs/navigation.py``: the frozen locomotion policy under it on
 MJX, or the kinematic base) and minimises, per minibatch,
 
-    PPO(reward)                                   Brax's clipped loss with GAE
+    w_rl * PPO(reward)                            Brax's clipped loss with GAE (its
+                                                  value term always counts)
     + w_imitation(t) * (β·MSE + CE + CE)          on the teacher's labels of the
                                                   states the policy visited (DAgger)
     + w_grounding * (β·MSE + CE + CE)             on a batch of synthetic samples,
@@ -199,7 +200,10 @@ def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthet
         grounding = supervised_terms(l2mm_forward(language.models, params.policy["l2mm"], batch),
                                      batch["motion"], batch["mission_out"], batch["search_out"],
                                      config.beta)  # fmt: skip
-        total = ppo_total + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"]
+        # the value loss always trains the critic; the policy terms are weighted
+        policy_terms = ppo_total - metrics["v_loss"]
+        total = (config.reinforcement_weight * policy_terms + metrics["v_loss"]
+                 + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"])  # fmt: skip
         metrics = {**metrics, "total_loss": total, "imitation_weight": w_imitation,
                    **{f"imitation_{k}": v for k, v in imitation.items()},
                    **{f"grounding_{k}": v for k, v in grounding.items()}}  # fmt: skip

@@ -216,6 +216,8 @@ class NavigationConfig:
         ppo: PPO's hyper-parameters (the policy is the L2MM; value_hidden sizes
             the critic MLP on privileged features; policy_hidden is unused).
         beta: weight of the motion MSE in the supervised terms (as pretraining).
+        reinforcement_weight: weight of the PPO term (0 = imitation only, the
+            ablation's arm; the value function is still fitted).
         imitation_start, imitation_end: weight of the imitation term, annealed
             linearly over the run.
         grounding_weight: weight of the supervised term on synthetic samples.
@@ -235,6 +237,7 @@ class NavigationConfig:
                                normalize_observations=False, num_timesteps=20_000_000,
                                iterations_per_call=5, value_hidden=(256, 256))  # fmt: skip
     beta: float = 10.0
+    reinforcement_weight: float = 1.0
     imitation_start: float = 1.0
     imitation_end: float = 0.1
     grounding_weight: float = 1.0
