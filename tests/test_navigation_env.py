@@ -95,6 +95,13 @@ def test_full_physics_rollout_on_two_scenes(tmp_path, kinematic) -> None:
     final, trace = rollout(two, jax.random.split(jax.random.PRNGKey(0), 2))
     pose, velocity = trace["pose"], trace["velocity"]
     assert np.isfinite(trace["qpos"]).all()
+    # the locomotion state follows the executor's clamped command, not its own resampling
+    running = ~np.asarray(final.done)
+    expected = np.clip(trace["motion"][-1], env.command_low, env.command_high)
+    np.testing.assert_allclose(np.asarray(final.loco.command)[running], expected[running], atol=1e-6)
+    command_slice = env.physics.command_slice
+    np.testing.assert_allclose(np.asarray(final.loco.obs["policy"])[running, command_slice],
+                               expected[running], atol=1e-6)  # fmt: skip
     assert env.physics.substeps == 5
     assert np.isfinite(np.asarray(pose)).all() and np.isfinite(np.asarray(velocity)).all()
     assert set(final.obs) == set(env.reset(_single(batch), jax.random.PRNGKey(0)).obs)
