@@ -9,10 +9,11 @@ step's cost does not depend on which scene it is).
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import tempfile
 import time
 from pathlib import Path
+
+from lovon_jax.runtime.locomotion_policy import save_random_policy
 
 OPTIONS = {"envs": 4096, "physics_envs": 1024, "steps": 100, "robot": "go2", "language": None,
            "locomotion_policy": None}  # fmt: skip
@@ -92,7 +93,7 @@ def run(overrides: list[str]) -> dict:
         if policy_dir is None and has_default_policy(robot):
             policy_dir = default_policy_dir(robot)
         if policy_dir is None:  # the cost of a step does not depend on the weights
-            policy_dir = _random_policy(Path(tmp) / "policy", robot)
+            policy_dir = save_random_policy(Path(tmp) / "policy", robot, hidden_sizes=(256, 256), gain=0.5)
             results["locomotion_policy"] = "random (untrained, 2 x 256 hidden)"
         else:
             results["locomotion_policy"] = str(policy_dir)
@@ -101,20 +102,3 @@ def run(overrides: list[str]) -> dict:
         results["physics_l2mm_steps_per_s"] = round(_time(physics, l2mm, scenes, options["physics_envs"], options["steps"]), 1)
     results["physics_locomotion_steps_per_s"] = round(5 * results["physics_rules_steps_per_s"], 1)
     return results
-
-
-def _random_policy(directory: Path, robot: str) -> Path:
-    import numpy as np
-
-    from lovon_jax import robots
-    from lovon_jax.runtime.locomotion_policy import save_policy
-
-    spec = robots.load_spec(robot)
-    rng = np.random.default_rng(0)
-    sizes = [9 + 3 * spec.num_joints, 256, 256, 2 * spec.num_joints]
-    kernels = [0.5 * rng.normal(size=(a, b)) / np.sqrt(a) for a, b in itertools.pairwise(sizes)]
-    meta = {"robot": robot, "control_dt": spec.control_dt, "action_scale": list(spec.action_scale),
-            "default_pose": list(spec.default_pose), "command_low": list(spec.command_low),
-            "command_high": list(spec.command_high)}  # fmt: skip
-    return save_policy(directory, kernels, [np.zeros(b) for b in sizes[1:]], np.zeros(sizes[0]),
-                       np.ones(sizes[0]), meta)  # fmt: skip

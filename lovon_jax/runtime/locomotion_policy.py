@@ -183,3 +183,36 @@ def load_policy(directory: str | Path) -> LocomotionPolicy:
     if width != 2 * meta["action_size"]:
         raise PolicyFileError(f"{tensors_path}: output size {width} != 2 x action_size")
     return LocomotionPolicy(kernels, biases, obs_mean, obs_std, meta)
+
+
+def robot_meta(robot: str) -> dict[str, Any]:
+    """The ``policy.json`` robot facts a trainer writes, from the robot's spec."""
+    from lovon_jax import robots
+
+    spec = robots.load_spec(robot)
+    return {
+        "robot": robot,
+        "control_dt": spec.control_dt,
+        "action_scale": list(spec.action_scale),
+        "default_pose": list(spec.default_pose),
+        "command_low": list(spec.command_low),
+        "command_high": list(spec.command_high),
+    }
+
+
+def save_random_policy(
+    directory: str | Path,
+    robot: str = "go2",
+    seed: int = 0,
+    hidden_sizes: tuple[int, ...] = (32, 32),
+    gain: float = 1.0,
+) -> Path:
+    """An untrained policy in the real format (LeCun-normal kernels x ``gain``, zero
+    biases, identity normaliser): for tests and for timing without a trained one."""
+    meta = robot_meta(robot)
+    rng = np.random.default_rng(seed)
+    nu = len(meta["default_pose"])
+    sizes = [9 + 3 * nu, *hidden_sizes, 2 * nu]
+    kernels = [gain * rng.normal(size=(a, b)) / np.sqrt(a) for a, b in zip(sizes[:-1], sizes[1:])]
+    biases = [np.zeros(b) for b in sizes[1:]]
+    return save_policy(directory, kernels, biases, np.zeros(sizes[0]), np.ones(sizes[0]), meta)
