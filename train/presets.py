@@ -258,9 +258,10 @@ NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
     ),
     "cpu": NavigationConfig(
         nav=NavConfig(kinematic=True), scenes_per_scenario=32,
-        ppo=PPOConfig(num_envs=64, unroll_length=32, num_minibatches=4, learning_rate=3e-4,
-                      entropy_cost=1e-3, discounting=0.99, normalize_observations=False,
-                      num_timesteps=400_000, iterations_per_call=5, value_hidden=(64, 64)),
+        ppo=PPOConfig(num_envs=64, unroll_length=32, num_minibatches=4, num_updates_per_batch=2,
+                      learning_rate=3e-4, entropy_cost=1e-3, discounting=0.99,
+                      normalize_observations=False, num_timesteps=100_000, iterations_per_call=5,
+                      value_hidden=(64, 64)),  # the L2MM's SGD dominates on a CPU: ~7 s per iteration
         grounding_batch=64, grounding_samples=20_000, heldout_samples=2_000,
     ),
     "gpu": NavigationConfig(),
