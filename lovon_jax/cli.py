@@ -428,6 +428,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from lovon_jax.runtime.headless import default_headless_gl
+
+    default_headless_gl()  # before any command imports mujoco: offscreen video without a display
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
