@@ -224,22 +224,12 @@ def scene_pool(config: NavigationConfig, robot: str, language: LanguageRun) -> s
     return jax.tree.map(lambda *xs: np.concatenate(xs), *pools)
 
 
-def _write_config(out: Path, robot: str, config: NavigationConfig, language: LanguageRun) -> None:
-    record = json.loads(json.dumps({"stage": "navigation", "robot": robot,
-                                    "language_run": str(language.path.absolute()),
-                                    "config": config_lib.to_dict(config)}))  # fmt: skip
-    path = out / "config.json"
-    if path.exists():
-        if json.loads(path.read_text()) != record:
-            raise config_lib.ConfigError(
-                f"{out} holds a navigation run with another robot, language run or config; "
-                "resume it with the same flags, or choose a new --out"
-            )
-        return
-    out.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=2, sort_keys=True))
-    shutil.copy(language.path / "vocab.json", out / "vocab.json")
-    shutil.copy(language.path / "config.json", out / "language_config.json")
+def _claim(out: Path, robot: str, config: NavigationConfig, language: LanguageRun) -> None:
+    record = {"stage": "navigation", "robot": robot, "language_run": str(language.path.absolute()),
+              "config": config_lib.to_dict(config)}  # fmt: skip
+    if checkpoint.claim_run_dir(out, record, "robot, language run or config"):
+        shutil.copy(language.path / "vocab.json", out / "vocab.json")
+        shutil.copy(language.path / "config.json", out / "language_config.json")
 
 
 def train_navigation(
@@ -263,7 +253,7 @@ def train_navigation(
     language = load_language_run(from_run)
     env = make_nav_env(robot, config.nav, locomotion_policy_dir,  # an unknown robot fails here
                        len(language.vocab.classes))  # fmt: skip
-    _write_config(out, robot, config, language)
+    _claim(out, robot, config, language)
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)
     log(f"generating {len(config.scenarios)} x {config.scenes_per_scenario} training scenes")

@@ -33,26 +33,6 @@ from .presets import LocomotionConfig
 from .pretrain import _printer, make_mesh
 
 
-def _config_record(robot: str, config: LocomotionConfig) -> dict:
-    return json.loads(json.dumps(
-        {"stage": "locomotion", "robot": robot, "config": config_lib.to_dict(config)}
-    ))  # fmt: skip
-
-
-def _write_config(out: Path, robot: str, config: LocomotionConfig) -> None:
-    path = out / "config.json"
-    record = _config_record(robot, config)
-    if path.exists():
-        if json.loads(path.read_text()) != record:
-            raise config_lib.ConfigError(
-                f"{out} holds a locomotion run with another robot or config; resume it "
-                "with the same --robot, --preset and --set flags, or choose a new --out"
-            )
-        return
-    out.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=2, sort_keys=True))
-
-
 def env_functions(env: LocomotionEnv) -> ppo.EnvFunctions:
     return ppo.EnvFunctions(reset=jax.vmap(env.reset), step=jax.vmap(env.autoreset_step))
 
@@ -115,7 +95,8 @@ def train_locomotion(
     robots.load_spec(robot)  # an unknown robot fails here, before any compile
     out = Path(out)
     log = _printer(progress)
-    _write_config(out, robot, config)
+    checkpoint.claim_run_dir(out, {"stage": "locomotion", "robot": robot,
+                                   "config": config_lib.to_dict(config)}, "robot or config")  # fmt: skip
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)
     env = make_env(robot, config.env)

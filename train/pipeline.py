@@ -26,6 +26,7 @@ from pathlib import Path
 from lovon_jax import config as config_lib
 from lovon_jax import robots
 
+from . import checkpoint
 from .presets import (
     LanguageConfig,
     LocomotionConfig,
@@ -172,13 +173,8 @@ def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progre
     robots.load_spec(robot)
     run_dir = Path(run_dir)
     log = _printer(progress)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    stored = {"stage": "pipeline", "robot": robot, "config": config_lib.to_dict(config)}
-    path = run_dir / "config.json"
-    if path.exists() and json.loads(path.read_text()) != json.loads(json.dumps(stored)):
-        raise config_lib.ConfigError(f"{run_dir} holds a pipeline with another robot or config; "
-                                     "resume it with the same flags, or choose a new --out")  # fmt: skip
-    path.write_text(json.dumps(stored, indent=2, sort_keys=True))
+    checkpoint.claim_run_dir(run_dir, {"stage": "pipeline", "robot": robot,
+                                       "config": config_lib.to_dict(config)}, "robot or config")  # fmt: skip
     stages: dict[str, tuple[float, str]] = {}
 
     def stage(name: str, done: bool, work, note) -> None:

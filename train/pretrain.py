@@ -233,18 +233,8 @@ def prepare_data(config: LanguageConfig, out: Path, data_path: str | None, progr
 
 
 def _write_config(out: Path, config: LanguageConfig, vocab: Vocabulary) -> None:
-    config_path = out / "config.json"
-    stored = {"stage": "language", "config": config_lib.to_dict(config)}
-    if config_path.exists():
-        previous = json.loads(config_path.read_text())
-        if previous != json.loads(json.dumps(stored)):
-            raise config_lib.ConfigError(
-                f"{out} holds a run with another config; resume it with the same "
-                "preset and --set flags, or choose a new --out"
-            )
-    else:
-        out.mkdir(parents=True, exist_ok=True)
-        config_path.write_text(json.dumps(stored, indent=2, sort_keys=True))
+    record = {"stage": "language", "config": config_lib.to_dict(config)}
+    if checkpoint.claim_run_dir(out, record, "config"):
         (out / "vocab.json").write_text(json.dumps(vocab.to_json(), indent=1))
 
 
