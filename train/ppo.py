@@ -357,6 +357,12 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
     return jax.jit(call, donate_argnums=(0, 1, 2), out_shardings=(replicated, None, None, replicated))
 
 
+def replicate(state: TrainingState, mesh: Mesh) -> TrainingState:
+    """The training state on every device of the mesh, committed as the jitted call's
+    outputs are (an uncommitted first input would make the second call compile again)."""
+    return jax.device_put(state, NamedSharding(mesh, P()))
+
+
 def env_sharding(mesh: Mesh) -> NamedSharding:
     """Batched env arrays [B, ...]: the env axis split over the devices."""
     return NamedSharding(mesh, P("data"))

@@ -53,7 +53,7 @@ def run_calls(
         calls_done = int(manager.latest_step()) + 1
         log(f"resuming {out} after call {calls_done} ({float(state.env_steps):,.0f} env steps)")
     metrics_log = MetricsLog(out, calls_done - 1, index_key="call")
-    state = jax.device_put(state, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()))
+    state = ppo.replicate(state, mesh)
     env_key = jax.random.fold_in(jax.random.PRNGKey(config.seed + 1), calls_done)
     env_state, tracker = ppo.start_envs(env_fns, env_key, config.num_envs, mesh)
     train_call = ppo.make_train_call(env_fns, networks, optimizer, config, mesh, loss)
