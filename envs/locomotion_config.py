@@ -83,7 +83,7 @@ class RewardConfig:
     """
 
     tracking_lin_vel: float = 1.0
-    tracking_ang_vel: float = 0.5
+    tracking_ang_vel: float = 0.75
     lin_vel_z: float = -2.0
     ang_vel_xy: float = -0.05
     orientation: float = -1.0
@@ -160,7 +160,8 @@ class EnvConfig:
         command_resample_s: a new command is drawn every this many seconds.
         zero_command_prob: probability that a drawn command is (0, 0, 0) (standing).
         turn_in_place_prob: probability that a drawn (non-zero) command turns on the
-            spot (vx = vy = 0), as LOVON's search does.
+            spot (vx = vy = 0), as LOVON's search does: uniform commands almost never
+            have vx = vy = 0, and a policy trained on them turns only while walking.
         noise_level: multiplies every observation-noise amplitude (0 = no noise).
         noise_ang_vel: base angular velocity noise amplitude, rad/s.
         noise_gravity: projected gravity noise amplitude (unit vector).
@@ -190,7 +191,7 @@ class EnvConfig:
     episode_length_s: float = 20.0
     command_resample_s: float = 10.0
     zero_command_prob: float = 0.1
-    turn_in_place_prob: float = 0.0
+    turn_in_place_prob: float = 0.2
     noise_level: float = 1.0
     noise_ang_vel: float = 0.2
     noise_gravity: float = 0.05
