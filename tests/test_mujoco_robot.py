@@ -30,6 +30,7 @@ from lovon_jax.runtime.locomotion_policy import (
 )
 
 SHIPPED_GO2 = Path(robots.robot_dir("go2")) / "policy"
+SHIPPED_H1_2 = Path(robots.robot_dir("h1_2")) / "policy"
 
 # MJX (float32, impl="jax") and MuJoCo's C engine (float64) agree to rounding at
 # first and drift apart slowly, fastest at foot impacts. Measured worst case over
@@ -260,3 +261,23 @@ def test_shipped_go2_policy_walks() -> None:
     error = float(np.mean(np.abs(np.asarray(forward) - speed)))
     assert distance >= 4.0, distance
     assert error <= 0.1, error
+
+
+def test_shipped_h1_2_policy_turns_on_the_spot_and_walks() -> None:
+    """The shipped H1-2 policy turns on the spot at 0.3 rad/s (LOVON's search) and
+    walks forward, 10 s each on plain MuJoCo, without falling."""
+    settle_s, seconds = 1.0, 10.0
+    turned, walked = [], 0.0
+    for command in ((0.0, 0.0, 0.3), (0.5, 0.0, 0.0)):
+        with mr.MujocoRobot.from_policy_dir(SHIPPED_H1_2) as sim:
+            start = sim.reset().position
+            sim.set_command(*command)
+            for i in range(round(seconds / sim.control_dt)):
+                state = sim.step()
+                assert not state.fallen, f"{command}: fell at t = {state.time:.2f} s"
+                if command[2] and (i + 1) * sim.control_dt > settle_s:
+                    turned.append(state.ang_vel[2])
+            if not command[2]:
+                walked = float(np.linalg.norm(state.position[:2] - start[:2]))
+    assert abs(float(np.mean(turned)) - 0.3) <= 0.05, np.mean(turned)
+    assert walked >= 3.0, walked
