@@ -201,10 +201,12 @@ class LocomotionEnv:
         self._base_body = model.body(spec.base_body).id
         check_config(config, float(model.body_mass[self._base_body]))
         self.layout = obs_layout(spec.num_joints, len(spec.foot_names))
-        self._mx = mjx.put_model(model, impl="jax")
+        # MJX's default device is jax.devices()[0], another process's with several
+        device = jax.local_devices()[0]
+        self._mx = mjx.put_model(model, impl="jax", device=device)
         self._feet = FeetIds.from_model(model, spec)
         home = home_data(model)
-        self._data0 = mjx.put_data(model, home, impl="jax")
+        self._data0 = mjx.put_data(model, home, impl="jax", device=device)
         self._home_qpos = np.asarray(home.qpos, np.float32)
         self._home_ctrl = np.asarray(home.ctrl, np.float32)
         self._home_contact = self._feet.home_contact(

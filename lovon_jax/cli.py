@@ -85,6 +85,14 @@ def cmd_data_stats(args) -> int:
 # --- train, eval, predict -----------------------------------------------------
 
 
+def _join_processes() -> None:
+    """A multi-process launch (LOVON_COORDINATOR, LOVON_NUM_PROCESSES, LOVON_PROCESS_ID:
+    docs/finetune.md) joins here, before any JAX work; without them nothing happens."""
+    from lovon_jax.train.distributed import initialize_from_env
+
+    initialize_from_env()
+
+
 def cmd_train_language(args) -> int:
     from lovon_jax.config import apply_overrides
     from lovon_jax.train.presets import language_preset, with_size
@@ -105,6 +113,8 @@ def cmd_train_pipeline(args) -> int:
     from lovon_jax.train.pipeline import pipeline_preset, run_pipeline
     from lovon_jax.train.presets import PRESET_NAMES
 
+    _join_processes()
+
     missing = [f"--{n}" for n in ("preset", "robot", "out") if getattr(args, f"pipeline_{n}") is None]
     if missing:
         raise UsageError(f"lovon train needs {', '.join(missing)} (or a stage: language, locomotion, "
@@ -123,6 +133,8 @@ def cmd_train_locomotion(args) -> int:
     from lovon_jax.train.locomotion import train_locomotion
     from lovon_jax.train.presets import locomotion_preset
 
+    _join_processes()
+
     load_spec(args.robot)  # an unknown robot is bad input, before any compile
     config = apply_overrides(locomotion_preset(args.preset, args.robot), args.set)
     max_seconds = None if args.max_minutes is None else 60.0 * args.max_minutes
@@ -136,6 +148,8 @@ def cmd_train_navigation(args) -> int:
     from lovon_jax.robots import load_spec
     from lovon_jax.train.finetune import train_navigation
     from lovon_jax.train.presets import navigation_preset
+
+    _join_processes()
 
     load_spec(args.robot)
     config = apply_overrides(navigation_preset(args.preset), args.set)

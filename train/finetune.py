@@ -21,7 +21,9 @@ to the pretrained model's.
 The run directory: ``config.json`` (stage "navigation", robot, the language run it
 started from), ``metrics.jsonl``, ``tb/``, ``checkpoints/``, ``best/`` (the
 parameters {"l2mm", "ioe"} in the language stage's format, so eval, predict and
-export read it like a language run), ``vocab.json`` and ``summary.json``.
+export read it like a language run), ``vocab.json`` and ``summary.json``. With
+several processes (``train/distributed.py``) process 0 alone writes it; each process
+reads the language run (and the locomotion policy) from its own disk.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ from lovon_jax.envs.navigation import (
 from lovon_jax import config as config_lib
 from lovon_jax.models.language import l2mm_forward
 
-from . import checkpoint, ppo, ppo_loop
+from . import checkpoint, distributed, ppo, ppo_loop
 from .l2mm_policy import make_l2mm_networks, split_params
 from .presets import NavigationConfig
 from .pretrain import (
@@ -253,7 +255,7 @@ def train_navigation(
     language = load_language_run(from_run)
     env = make_nav_env(robot, config.nav, locomotion_policy_dir,  # an unknown robot fails here
                        len(language.vocab.classes))  # fmt: skip
-    _claim(out, robot, config, language)
+    distributed.run_on_primary(lambda: _claim(out, robot, config, language))
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)
     log(f"generating {len(config.scenarios)} x {config.scenes_per_scenario} training scenes")
@@ -266,11 +268,15 @@ def train_navigation(
     optimizer = ppo.make_optimizer(config.ppo)
     state = ppo.init_training_state(config.ppo, networks, {"critic": (CRITIC_SIZE,)}, optimizer)
     heldout = synthetic_samples(language, config.heldout_samples, "heldout")
-    eval_batch = make_eval_batch(language.models, mesh)
+    # with several processes each measures the same accuracy on its own devices
+    eval_mesh = make_mesh(jax.local_devices()) if distributed.process_count() > 1 else mesh
+    eval_batch = make_eval_batch(language.models, eval_mesh)
 
     def heldout_accuracy(l2mm_params) -> dict:
+        if eval_mesh is not mesh:
+            l2mm_params = jax.device_get(l2mm_params)  # this process's copy
         metrics = evaluate(eval_batch, {"l2mm": l2mm_params, "ioe": language.params["ioe"]},
-                           heldout, 1024, mesh.devices.size)  # fmt: skip
+                           heldout, 1024, eval_mesh.devices.size)  # fmt: skip
         return {"heldout/mission": metrics["acc/mission"], "heldout/search": metrics["acc/search"],
                 "heldout/motion_mse": metrics["mse/motion"]}  # fmt: skip
 
@@ -283,14 +289,14 @@ def train_navigation(
         max_seconds=max_seconds, after_call=lambda s: heldout_accuracy(s.params.policy["l2mm"]),
     )  # fmt: skip
     params = {"l2mm": jax.device_get(state.params.policy["l2mm"]), "ioe": language.params["ioe"]}
-    checkpoint.save_params(out / "best", params)
+    distributed.run_on_primary(lambda: checkpoint.save_params(out / "best", params))
     final = heldout_accuracy(params["l2mm"])
     summary = {
         "stage": "navigation", "robot": robot, **run,
         "heldout_pretrained": pretrained, "heldout_finetuned": final,
         "heldout_drop_points": round(100 * (pretrained["heldout/mission"] - final["heldout/mission"]), 3),
     }  # fmt: skip
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    distributed.run_on_primary(lambda: (out / "summary.json").write_text(json.dumps(summary, indent=2)))
     return summary
 
 

@@ -10,7 +10,8 @@
                      (lovon_jax.runtime.locomotion_policy's format)
     summary.json     wall-clock, JIT time, env steps/s, last metrics
 
-A run that is cut (killed, or stopped by ``max_seconds``) resumes from its last
+With several processes (``train/distributed.py``) process 0 alone writes this
+directory. A run that is cut (killed, or stopped by ``max_seconds``) resumes from its last
 checkpoint when the same command runs again; the envs start fresh episodes then
 (their physics state is not checkpointed: PPO's data is on-policy anyway).
 """
@@ -28,7 +29,7 @@ from lovon_jax import config as config_lib
 from lovon_jax import robots
 from lovon_jax.runtime.locomotion_policy import save_policy
 
-from . import checkpoint, ppo, ppo_loop
+from . import checkpoint, distributed, ppo, ppo_loop
 from .presets import LocomotionConfig
 from .pretrain import _printer, make_mesh
 
@@ -95,8 +96,8 @@ def train_locomotion(
     robots.load_spec(robot)  # an unknown robot fails here, before any compile
     out = Path(out)
     log = _printer(progress)
-    checkpoint.claim_run_dir(out, {"stage": "locomotion", "robot": robot,
-                                   "config": config_lib.to_dict(config)}, "robot or config")  # fmt: skip
+    record = {"stage": "locomotion", "robot": robot, "config": config_lib.to_dict(config)}
+    distributed.run_on_primary(lambda: checkpoint.claim_run_dir(out, record, "robot or config"))
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)
     env = make_env(robot, config.env)
@@ -104,15 +105,24 @@ def train_locomotion(
     networks = ppo.make_networks(config.ppo, env.observation_size, env.action_size)
     optimizer = ppo.make_optimizer(config.ppo)
     state = ppo.init_training_state(config.ppo, networks, env.observation_size, optimizer)
-    if config.init_from and checkpoint.manager(out / "checkpoints").latest_step() is None:
-        state = start_from(state, Path(config.init_from), log)
+    if config.init_from:  # read by process 0; run_calls starts every process from its state
+        def init_from():
+            if checkpoint.manager(out / "checkpoints").latest_step() is None:
+                return start_from(state, Path(config.init_from), log)
+            return None
+
+        state = distributed.run_on_primary(init_from) or state
     log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
         f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
     state, run = ppo_loop.run_calls(out, state, env_fns, networks, optimizer, config.ppo, mesh,
                                     log=log, max_seconds=max_seconds)  # fmt: skip
-    export_policy(out, env, state.params)
     summary = {"stage": "locomotion", "robot": robot, **run}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+
+    def write():
+        export_policy(out, env, state.params)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
+
+    distributed.run_on_primary(write)
     return summary
 
 

@@ -13,6 +13,11 @@ resumed when it was cut (every stage checkpoints as it goes):
 
 The end is a summary table (``RUN_DIR/summary.md`` and ``summary.json``) with the
 report's path.
+
+With several processes (``train/distributed.py``) the PPO stages (locomotion when
+trained, navigation) run on every process's devices; the others run on process 0
+alone (the language stage on its own devices) while the rest wait, so RUN_DIR must
+be on a filesystem every host sees.
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ from pathlib import Path
 from lovon_jax import config as config_lib
 from lovon_jax import robots
 
-from . import checkpoint
+from . import checkpoint, distributed
 from .presets import (
     LanguageConfig,
     LocomotionConfig,
@@ -163,6 +168,8 @@ def summary_table(stages: dict, eval_summary: dict, run_dir: Path) -> str:
 
 def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progress: bool = True) -> dict:
     """Runs every stage that has not finished; returns the summary (also on disk)."""
+    import jax
+
     from lovon_jax import dataset
     from lovon_jax.export import export_run
     from lovon_jax.vocab import load_vocabulary
@@ -173,17 +180,19 @@ def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progre
     robots.load_spec(robot)
     run_dir = Path(run_dir)
     log = _printer(progress)
-    checkpoint.claim_run_dir(run_dir, {"stage": "pipeline", "robot": robot,
-                                       "config": config_lib.to_dict(config)}, "robot or config")  # fmt: skip
+    alone = distributed.run_on_primary  # process 0 alone (the work itself with one process)
+    record = {"stage": "pipeline", "robot": robot, "config": config_lib.to_dict(config)}
+    alone(lambda: checkpoint.claim_run_dir(run_dir, record, "robot or config"))
+    local_devices = jax.local_devices() if distributed.process_count() > 1 else None
     stages: dict[str, tuple[float, str]] = {}
 
-    def stage(name: str, done: bool, work, note) -> None:
+    def stage(name: str, done: bool, work, note, every_process: bool = False) -> None:
         started = time.perf_counter()
-        if done:
+        if distributed.share_from_primary(bool(done)):
             log(f"[{name}] done before, skipped")
         else:
             log(f"[{name}] running")
-            work()
+            work() if every_process else alone(work)
         stages[name] = (time.perf_counter() - started, note())
 
     data = config.language.data
@@ -196,16 +205,18 @@ def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progre
 
     stage("data", (data_dir / "meta.json").exists(), make_data, lambda: f"{data.num_samples:,} samples")
     language_dir = run_dir / "language"
-    stage("language", _done(language_dir), lambda: train_language(config.language, language_dir, str(data_dir), progress),
+    stage("language", _done(language_dir), lambda: train_language(config.language, language_dir, str(data_dir), progress, local_devices),
           lambda: _note(language_dir, lambda s: f"val mission {s['final_val'].get('val/acc/mission', 0):.4f}"))  # fmt: skip
     locomotion_dir = run_dir / "locomotion"
     stage("locomotion", _done(locomotion_dir), lambda: _locomotion_stage(config, robot, locomotion_dir, log),
-          lambda: _note(locomotion_dir, lambda s: s.get("source", f"{s.get('env_steps', 0):,} env steps")))  # fmt: skip
+          lambda: _note(locomotion_dir, lambda s: s.get("source", f"{s.get('env_steps', 0):,} env steps")),
+          every_process=config.locomotion_source == "train")  # fmt: skip
     navigation_dir = run_dir / "navigation"
     stage("navigation", _done(navigation_dir),
           lambda: train_navigation(config.navigation, run_dir, robot, navigation_dir, progress,
                                    locomotion_policy_dir=locomotion_dir / "policy"),
-          lambda: _note(navigation_dir, lambda s: f"held-out mission drop {s['heldout_drop_points']:.2f} points"))  # fmt: skip
+          lambda: _note(navigation_dir, lambda s: f"held-out mission drop {s['heldout_drop_points']:.2f} points"),
+          every_process=True)  # fmt: skip
     eval_dir = run_dir / "eval"
     eval_summary = {}
 
@@ -214,19 +225,23 @@ def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progre
 
     stage("eval", _done(eval_dir) and _eval_complete(eval_dir, config.eval), evaluate,
           lambda: f"{len(config.eval.scenarios)} scenarios x {config.eval.episodes} episodes")  # fmt: skip
-    if not eval_summary:
-        eval_summary.update(json.loads((eval_dir / "summary.json").read_text()))
     bundle_dir = run_dir / "bundle"
     stage("export", (bundle_dir / "manifest.json").exists(), lambda: export_run(run_dir, bundle_dir, robot),
           lambda: str(bundle_dir))  # fmt: skip
-    table = summary_table(stages, eval_summary, run_dir)
-    (run_dir / "summary.md").write_text(table)
-    summary = {"stage": "pipeline", "robot": robot, "stages": {k: {"seconds": round(v[0], 1), "result": v[1]}
-               for k, v in stages.items()}, "eval": {s: {k: r[k] for k in ("success_rate", "success_ci95", "spl")}
-               for s, r in eval_summary["scenarios"].items()}, "report": str(eval_dir)}  # fmt: skip
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(table)
-    return summary
+
+    def write_summary() -> dict:
+        if not eval_summary:
+            eval_summary.update(json.loads((eval_dir / "summary.json").read_text()))
+        table = summary_table(stages, eval_summary, run_dir)
+        (run_dir / "summary.md").write_text(table)
+        summary = {"stage": "pipeline", "robot": robot, "stages": {k: {"seconds": round(v[0], 1), "result": v[1]}
+                   for k, v in stages.items()}, "eval": {s: {k: r[k] for k in ("success_rate", "success_ci95", "spl")}
+                   for s, r in eval_summary["scenarios"].items()}, "report": str(eval_dir)}  # fmt: skip
+        (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        print(table)
+        return summary
+
+    return distributed.share_from_primary(alone(write_summary))
 
 
 def _eval_complete(eval_dir: Path, config: PipelineEvalConfig) -> bool:

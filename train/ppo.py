@@ -10,7 +10,9 @@ One *iteration* = an unroll of ``unroll_length`` steps in every env, then
 ``num_updates_per_batch`` passes of SGD over it in ``num_minibatches`` minibatches.
 ``iterations_per_call`` iterations run inside one jitted ``lax.scan``. Data
 parallelism comes from ``jax.sharding``: the env batch is split over a one-axis
-mesh ("data") and the parameters are replicated; XLA inserts the reductions.
+mesh ("data") and the parameters are replicated; XLA inserts the reductions. The
+mesh may span several processes (``train/distributed.py``): each then resets and
+steps the envs of its own devices.
 
 The env and the networks are arguments (:class:`EnvFunctions`,
 ``ppo_networks.PPONetworks``), so the same loop trains the locomotion policy and
@@ -38,6 +40,8 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from lovon_jax.config import ConfigError
+
+from . import distributed
 
 EPISODE_END = "episode_end/"
 """Env metrics under this prefix are read where an episode ended and reported as
@@ -359,8 +363,9 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
 
 def replicate(state: TrainingState, mesh: Mesh) -> TrainingState:
     """The training state on every device of the mesh, committed as the jitted call's
-    outputs are (an uncommitted first input would make the second call compile again)."""
-    return jax.device_put(state, NamedSharding(mesh, P()))
+    outputs are (an uncommitted first input would make the second call compile again).
+    With several processes each places its own devices' copies (the same values)."""
+    return distributed.to_global(state, NamedSharding(mesh, P()))
 
 
 def env_sharding(mesh: Mesh) -> NamedSharding:
@@ -371,11 +376,11 @@ def env_sharding(mesh: Mesh) -> NamedSharding:
 def start_envs(env: EnvFunctions, key: jax.Array, num_envs: int, mesh: Mesh):
     """Resets ``num_envs`` envs, sharded over the mesh; a fresh episode tracker."""
     split = env_sharding(mesh)
-    keys = jax.device_put(jax.random.split(key, num_envs), split)
+    keys = distributed.to_global(jax.random.split(key, num_envs), split)  # each process: its envs
     env_state = jax.jit(env.reset, out_shardings=split)(keys)
     tracker = EpisodeTracker(
-        ret=jax.device_put(jnp.zeros(num_envs, jnp.float32), split),
-        length=jax.device_put(jnp.zeros(num_envs, jnp.int32), split),
+        ret=distributed.to_global(np.zeros(num_envs, np.float32), split),
+        length=distributed.to_global(np.zeros(num_envs, np.int32), split),
     )
     return env_state, tracker
 

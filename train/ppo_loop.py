@@ -2,7 +2,9 @@
 
 Shared by the locomotion stage and the L2MM fine-tuning; each call of the jitted
 ``ppo.make_train_call`` is one line of ``metrics.jsonl`` and one Orbax checkpoint,
-so a run killed at any point resumes from its last call.
+so a run killed at any point resumes from its last call. With several processes
+(``train/distributed.py``) process 0 alone writes them, and a resume starts every
+process from process 0's checkpoint.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import jax
+import numpy as np
 
-from . import checkpoint, ppo
+from . import checkpoint, distributed, ppo
 from .pretrain import MetricsLog
 
 
@@ -46,13 +49,20 @@ def run_calls(
         (the final state, a summary: finished, env_steps, wall-clock, JIT time,
         env steps/s, the last record).
     """
-    manager = checkpoint.manager(out / "checkpoints")
-    calls_done = 0
-    if manager.latest_step() is not None:
-        state = checkpoint.restore(manager, state)
-        calls_done = int(manager.latest_step()) + 1
-        log(f"resuming {out} after call {calls_done} ({float(state.env_steps):,.0f} env steps)")
-    metrics_log = MetricsLog(out, calls_done - 1, index_key="call")
+    primary = distributed.is_primary()  # writes the run directory; the others compute
+
+    def open_run():
+        manager, restored, calls_done = checkpoint.manager(out / "checkpoints"), state, 0
+        if manager.latest_step() is not None:
+            restored = checkpoint.restore(manager, state)
+            calls_done = int(manager.latest_step()) + 1
+            log(f"resuming {out} after call {calls_done} ({float(restored.env_steps):,.0f} env steps)")
+        return manager, MetricsLog(out, calls_done - 1, index_key="call"), restored, calls_done
+
+    manager, metrics_log, restored, calls_done = distributed.run_on_primary(open_run) or (None, None, state, 0)
+    # every process continues from process 0's state (its checkpoint, or its init_from)
+    calls_done, state = distributed.from_primary((np.int32(calls_done), restored))
+    calls_done = int(calls_done)
     state = ppo.replicate(state, mesh)
     env_key = jax.random.fold_in(jax.random.PRNGKey(config.seed + 1), calls_done)
     env_state, tracker = ppo.start_envs(env_fns, env_key, config.num_envs, mesh)
@@ -73,15 +83,19 @@ def run_calls(
                   "env_steps_per_s": round(config.steps_per_call / elapsed, 1), **metrics}  # fmt: skip
         if after_call is not None:
             record.update(after_call(state))
-        metrics_log.write(record)
-        checkpoint.save(manager, call, state)
+        if primary:
+            metrics_log.write(record)
+            checkpoint.save(manager, call, state)
         log(f"call {call + 1}/{config.num_calls}: {int(state.env_steps):,} steps, return "
             f"{metrics.get('episode/return', float('nan')):.2f}, length "
             f"{metrics.get('episode/length', float('nan')):.0f}, "
             f"{record['env_steps_per_s']:,.0f} steps/s")  # fmt: skip
-        if max_seconds is not None and time.perf_counter() - started > max_seconds:
+        if max_seconds is not None and distributed.from_primary(  # process 0's clock decides
+            np.int32(time.perf_counter() - started > max_seconds)
+        ):
             break
-    manager.wait_until_finished()
+    if primary:
+        manager.wait_until_finished()
     summary = {
         "finished": int(state.env_steps) >= config.num_calls * config.steps_per_call,
         "env_steps": int(state.env_steps),
@@ -89,6 +103,8 @@ def run_calls(
         "jit_and_first_call_s": None if jit_s is None else round(jit_s, 2),
         "env_steps_per_s": round(steps_this_run / trained_s, 1) if trained_s else None,
         "num_devices": int(mesh.devices.size),
+        "num_processes": jax.process_count(),
+        "local_envs": sum(int(s.data.shape[0]) for s in tracker.ret.addressable_shards),
         "backend": jax.default_backend(),
         "device": str(jax.devices()[0].device_kind),
         "last": record,
