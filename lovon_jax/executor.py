@@ -249,6 +249,8 @@ def executor_step(
     """
     mission_out = xp.asarray(mission_out).astype(xp.int32)
     search_out = xp.asarray(search_out).astype(xp.int32)
+    # Python bools would turn ``~`` into integer NOT (~False == -1, truthy): arrays only.
+    follow, target_seen = xp.asarray(follow, bool), xp.asarray(target_seen, bool)
     invalid = ((mission_out < 0) | (mission_out >= NUM_MISSION_STATES)
                | (search_out < 0) | (search_out >= NUM_SEARCH_STATES))  # fmt: skip
     command, nonfinite = clamp_command(motion, command_low, command_high, xp)

@@ -49,6 +49,34 @@ def test_the_next_subgoal_is_issued_after_a_success() -> None:
     assert state.same and events.new_search
 
 
+def test_python_bools_as_the_runtime_passes_them_keep_the_states_boolean() -> None:
+    """The runtime loop passes ``follow`` and ``target_seen`` as Python bools; ``~False``
+    is -1 there, which once made ``same`` truthy after an advance (no rule 1 for the
+    next sub-goal, which then 'succeeded' on the last one's success)."""
+
+    def step(state, mission_out, follow=False, seen=True):
+        return ex.executor_step(
+            state, CONFIG, motion=np.zeros(3, np.float32), mission_out=mission_out,
+            search_out=rules.HAD_SEARCHING_1, target_seen=seen, w_c=50, h_c=90, w_threshold_c=40,
+            h_threshold_c=80, follow=follow, num_subgoals=int(state.subgoal) + 2,
+            command_low=LOW, command_high=HIGH,
+        )  # fmt: skip
+
+    state = ex.initial_state()
+    for _ in range(3):
+        state, _, events = step(state, rules.SUCCESS)
+    assert events.succeeded and int(state.subgoal) == 1
+    for field in ("same", "reached", "done", "failed"):
+        assert np.asarray(getattr(state, field)).dtype == bool, field
+    assert not state.same and int(state.subgoal_steps) == 0
+    state, _, _ = step(state, rules.SEARCHING_1)
+    assert state.same and int(state.subgoal_steps) == 1
+    state = ex.initial_state()
+    for _ in range(4):  # following a target that stays in view and big: no re-arm
+        state, _, events = step(state, rules.SUCCESS, follow=True, seen=True)
+        assert not events.rearmed
+
+
 def test_a_subgoal_times_out_and_the_task_fails() -> None:
     state = ex.initial_state()
     for _ in range(CONFIG.timeout_steps):
