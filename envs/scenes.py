@@ -29,7 +29,6 @@ import hashlib
 from typing import NamedTuple
 
 import numpy as np
-from flax import struct
 
 from lovon_jax import rules, text
 from lovon_jax.vocab import Vocabulary
@@ -102,9 +101,12 @@ class SceneConfig:
     max_tries: int = 200
 
 
-@struct.dataclass
-class Scene:
+class Scene(NamedTuple):
     """One scene's arrays (a batch stacks them on a leading axis).
+
+    A NamedTuple, so that it is a JAX pytree (the env vmaps and jits it) without
+    this module importing jax or flax: the runtime's sim back-end generates scenes
+    with NumPy alone (``lovon run --scene heldout:SEED``).
 
     Boxes are (centre [3], half sizes [3], yaw) in the world frame, m and rad.
     Instruction row 0 is the instruction before the first sub-goal (a different
@@ -141,6 +143,10 @@ class Scene:
     displace_pos: np.ndarray  # [3]
     push_step: np.ndarray  # [] int32, -1 none
     push_velocity: np.ndarray  # [2] m/s
+
+    def replace(self, **changes) -> Scene:
+        """A copy with some fields changed (as flax.struct's ``replace``)."""
+        return self._replace(**changes)
 
 
 class SceneInfo(NamedTuple):
@@ -472,16 +478,12 @@ def generate_scenes(robot: str, split: str, scenario: str, num: int, seed: int, 
 
 
 def stack(scenes: list[Scene]) -> Scene:
-    import jax
-
-    return jax.tree.map(lambda *xs: np.stack([np.asarray(x) for x in xs]), *scenes)
+    return Scene(*(np.stack([np.asarray(x) for x in xs]) for xs in zip(*scenes)))
 
 
 def scene_digest(scene: Scene) -> str:
     """A hash of one scene's arrays (to prove that splits never share a scene)."""
-    import jax
-
     digest = hashlib.sha256()
-    for leaf in jax.tree.leaves(scene):
+    for leaf in scene:
         digest.update(np.ascontiguousarray(leaf).tobytes())
     return digest.hexdigest()

@@ -282,7 +282,11 @@ def cmd_run(args) -> int:
     from lovon_jax.runtime.session import RunOptions, run_session
 
     options = {k: v for k, v in vars(args).items() if k not in ("command", "handler")}
-    summary, code = run_session(RunOptions(**options))
+    # The runtime never imports envs/: the CLI hands it the (NumPy) scene generator.
+    generate = None
+    if args.scene is not None:
+        from lovon_jax.envs.scenes import generate_scene as generate
+    summary, code = run_session(RunOptions(**options), generate)
     print(json.dumps(summary, indent=1))
     return code
 
@@ -421,9 +425,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bundle", required=True, metavar="B")
     p.add_argument("--robot", metavar="R")
     p.add_argument("--backend", required=True, choices=("sim", "unitree", "ros2", "log"))
-    p.add_argument("--task", required=True, metavar="TEXT")
+    p.add_argument("--task", metavar="TEXT", help="the task (required, except with --scene: its own task)")
     p.add_argument("--camera", metavar="sim|video:PATH|device:N")
-    p.add_argument("--scene", metavar="heldout:SEED")
+    p.add_argument("--scene", metavar="heldout:SEED",
+                   help="sim: a generated scene (heldout:SEED or train:SEED) for the robot")  # fmt: skip
     p.add_argument("--max-steps", type=int, default=3000, metavar="N")
     p.add_argument("--out", metavar="DIR", help="summary.json (and on the sim video.mp4) go here")
     p.add_argument("--detector", choices=("color", "projection", "yolo"),

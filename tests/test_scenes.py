@@ -3,8 +3,6 @@ realistic placement, and the rejection of overlapping, unreachable or infeasible
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from lovon_jax.envs import camera as cam
@@ -26,7 +24,7 @@ def both_splits():
 
 
 def _one(scene, i):
-    return scenes.Scene(**{f.name: np.asarray(getattr(scene, f.name))[i] for f in dataclasses.fields(scene)})
+    return scenes.Scene(*(np.asarray(x)[i] for x in scene))
 
 
 def test_the_same_seed_gives_the_same_scene() -> None:

@@ -6,11 +6,19 @@ camera, back-end, detector or task raises ValueError: exit code 2), runs the
 the sim, ``DIR/video.mp4``) and returns the summary with the exit code: 0 when
 every sub-goal succeeded, 1 otherwise (a failed sub-goal, the step limit, a
 stall, a fall, Ctrl-C).
+
+``--scene heldout:SEED`` (or ``train:SEED``) runs the sim in a scene of the
+project's generator (``envs/scenes.py``, scenario ``multigoal``, index 0, for the
+robot run): the runtime does not import envs/, so the caller passes the generator
+in (``run_session(options, generate=...)``; the CLI passes
+``envs.scenes.generate_scene``). Without ``--task`` the scene's own task runs;
+a ``--task`` whose targets the scene lacks is bad input.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +30,12 @@ from lovon_jax.runtime.bundle import Bundle, load_bundle
 
 DETECTORS = ("color", "projection", "yolo")
 PLANNERS = ("rule", "chat")
+SCENE_SPLITS = ("heldout", "train")
+SCENE_SCENARIO = "multigoal"  # 2 to 3 sub-goals, each feasible from where the last was reached
+
+# (robot, split, scenario, seed, index, vocab, tokenizer) -> (Scene arrays, SceneInfo),
+# i.e. envs.scenes.generate_scene.
+SceneGenerator = Callable[..., tuple[Any, Any]]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,10 +45,11 @@ class RunOptions:
     Attributes:
         bundle: The bundle directory.
         backend: sim, unitree, ros2 or log.
-        task: The task sentence.
+        task: The task sentence (None: a generated scene's own task).
         robot: The robot (default: the bundle's).
         camera: sim, video:PATH or device:N (default: the back-end's own camera).
-        scene: heldout:SEED (sim only; default: a layout of the task's targets).
+        scene: heldout:SEED or train:SEED (sim only; default: the task's targets
+            laid out on an empty floor).
         max_steps: Step limit.
         out: Where summary.json (and the sim's video.mp4) go; None: nowhere.
         detector: color, projection (sim only) or yolo (default: color on the
@@ -51,7 +66,7 @@ class RunOptions:
 
     bundle: str
     backend: str
-    task: str
+    task: str | None = None
     robot: str | None = None
     camera: str | None = None
     scene: str | None = None
@@ -96,22 +111,44 @@ def make_planner(options: RunOptions, bundle: Bundle):
     raise ValueError(f"--planner {options.planner!r}: use {' or '.join(PLANNERS)}")
 
 
-def make_scene(options: RunOptions, bundle: Bundle):
-    """The sim's scene: ``heldout:SEED`` or a layout of the task's targets.
+def parse_scene(spec: str) -> tuple[str, int]:
+    """``heldout:SEED`` or ``train:SEED`` as (split, seed).
 
-    ``heldout:SEED`` lays the task's targets out from that seed (the held-out
-    scene generator of envs/scenes.py is not yet readable without JAX here).
+    Raises:
+        ValueError: Any other form (``heldout:abc``, ``foo:1``, ``heldout:-1``).
     """
-    from lovon_jax.runtime.backends.sim import task_scene
+    split, colon, value = spec.partition(":")
+    if split not in SCENE_SPLITS or not colon or not (value.isascii() and value.isdigit()):
+        raise ValueError(f"--scene {spec!r}: use heldout:SEED or train:SEED (SEED a whole number >= 0)")
+    return split, int(value)
 
-    targets = [g.class_name for g in RulePlanner(bundle.vocab).make_plan(options.task)]
-    seed = 0
-    if options.scene is not None:
-        kind, _, value = options.scene.partition(":")
-        if kind != "heldout" or not value.isdigit():
-            raise ValueError(f"--scene {options.scene!r}: use heldout:SEED")
-        seed = int(value)
-    return task_scene(targets, bundle.class_names, seed=seed)
+
+def make_scene(options: RunOptions, bundle: Bundle, robot: str, generate: SceneGenerator | None = None):
+    """The sim's scene: a generated one for ``--scene``, else the task's targets
+    laid out on an empty floor (:func:`~lovon_jax.runtime.backends.sim.task_scene`).
+
+    Raises:
+        ValueError: A bad ``--scene``, no generator for it, or a task naming an
+            object the scene lacks.
+    """
+    from lovon_jax.runtime.backends import sim
+
+    if options.scene is None:
+        targets = [g.class_name for g in RulePlanner(bundle.vocab).make_plan(options.task)]
+        return sim.task_scene(targets, bundle.class_names)
+    split, seed = parse_scene(options.scene)
+    if generate is None:
+        raise ValueError("--scene needs the scene generator (envs.scenes.generate_scene): run it through `lovon run`")
+    arrays, info = generate(robot, split, SCENE_SCENARIO, seed, 0, bundle.vocab, bundle.tokenizer)
+    scene = sim.generated_scene(arrays, info, bundle.class_names)
+    if options.task is not None:
+        present = {o.name for o in scene.objects}
+        missing = [g.class_name for g in RulePlanner(bundle.vocab).make_plan(options.task)
+                   if g.class_name not in present]  # fmt: skip
+        if missing:
+            raise ValueError(f"the {options.scene} scene for {robot} has no {', '.join(missing)} (it has "
+                             f"{', '.join(sorted(present))}); leave --task out for its own task: {scene.task!r}")  # fmt: skip
+    return scene
 
 
 def make_detector(options: RunOptions, bundle: Bundle, backend):
@@ -129,13 +166,9 @@ def make_detector(options: RunOptions, bundle: Bundle, backend):
     raise ValueError(f"--detector {kind!r}: use one of {', '.join(DETECTORS)}")
 
 
-def _open_backend(options: RunOptions, bundle: Bundle, robot: str):
+def _open_backend(options: RunOptions, bundle: Bundle, robot: str, scene):
     if options.backend == "sim":
-        if options.camera not in (None, "sim"):
-            raise ValueError("the sim back-end renders its own camera: leave --camera out or say sim")
-        return make_backend("sim", robot, policy=bundle.policy, scene=make_scene(options, bundle))
-    if options.scene is not None:
-        raise ValueError("--scene is for the sim back-end")
+        return make_backend("sim", robot, policy=bundle.policy, scene=scene)
     if options.camera == "sim":
         raise ValueError(f"--camera sim needs --backend sim (got {options.backend})")
     if options.backend == "log":
@@ -148,23 +181,36 @@ def _open_backend(options: RunOptions, bundle: Bundle, robot: str):
     return make_backend(options.backend, robot)
 
 
-def run_session(options: RunOptions) -> tuple[dict[str, Any], int]:
+def run_session(options: RunOptions, generate: SceneGenerator | None = None) -> tuple[dict[str, Any], int]:
     """Runs ``lovon run`` (module notes); returns (summary, exit code 0 or 1).
 
+    Args:
+        options: The flags.
+        generate: The scene generator for ``--scene`` (``envs.scenes.generate_scene``).
+
     Raises:
-        ValueError: Bad input (bundle, flags, task), before the robot moves.
+        ValueError: Bad input (bundle, flags, task, scene), before the robot moves.
     """
     if options.max_steps < 1:
         raise ValueError(f"--max-steps must be >= 1, got {options.max_steps}")
     bundle = load_bundle(options.bundle)
     spec = resolve_robot(bundle, options.robot)
     planner = make_planner(options, bundle)
-    planner_check = RulePlanner(bundle.vocab) if options.planner == "rule" else None
-    if planner_check is not None:
-        planner_check.make_plan(options.task)  # PlanError (exit 2) before moving
+    if options.task is None and (options.backend != "sim" or options.scene is None):
+        raise ValueError("give --task TEXT (or, on the sim back-end, --scene heldout:SEED: its scene has a task)")
+    scene = None
+    if options.backend == "sim":
+        if options.camera not in (None, "sim"):
+            raise ValueError("the sim back-end renders its own camera: leave --camera out or say sim")
+        scene = make_scene(options, bundle, spec.name, generate)
+    elif options.scene is not None:
+        raise ValueError("--scene is for the sim back-end")
+    task = options.task if options.task is not None else scene.task
+    if options.planner == "rule":
+        RulePlanner(bundle.vocab).make_plan(task)  # PlanError (exit 2) before moving
     config = loop.LoopConfig(control_dt=options.control_dt, max_steps=options.max_steps,
                              blur_threshold=options.blur_threshold)  # fmt: skip
-    backend = _open_backend(options, bundle, spec.name)
+    backend = _open_backend(options, bundle, spec.name, scene)
     camera = video = None
     try:
         camera = open_camera(options.camera) if options.camera not in (None, "sim") else backend.camera()
@@ -175,7 +221,7 @@ def run_session(options: RunOptions) -> tuple[dict[str, Any], int]:
             video = loop.VideoRecorder(Path(options.out) / "video.mp4", 1.0 / options.control_dt)
         task_loop = loop.TaskLoop(bundle, backend, camera, detector, planner, spec.command_low,
                                   spec.command_high, config, video, robot=spec.name)  # fmt: skip
-        summary = task_loop.run(options.task)
+        summary = task_loop.run(task)
     finally:
         if video is not None:
             video.close()
@@ -184,6 +230,8 @@ def run_session(options: RunOptions) -> tuple[dict[str, Any], int]:
         backend.close()
     if video is not None:
         summary["video"] = str(video.path)
+    if scene is not None and scene.info:
+        summary["scene"] = {"spec": options.scene, **scene.info}
     if options.out is not None:
         loop.write_summary(summary, options.out)
     return summary, 0 if summary["success"] else 1

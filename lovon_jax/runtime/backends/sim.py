@@ -6,10 +6,15 @@ boxes of their class's size, each in its class's colour
 (:func:`lovon_jax.perception.detectors.class_color`), so the colour detector
 finds them in the front camera's rendered pixels and the blur gate measures real
 frames. Objects are visual only (no collisions): the robot stops at them on the
-L2MM's success, as a real one would.
+L2MM's success, as a real one would. A generated scene's walls and furniture are
+static boxes in grey and brown (saturation below the colour detector's cut) that
+the robot's feet and trunk collide with and that hide what is behind them.
 
-A scene is a :class:`SimScene` (objects and the robot's start pose);
-:func:`task_scene` lays one out for a plan's targets when no held-out scene is
+A scene is a :class:`SimScene` (objects, walls and furniture, the robot's start
+pose and, for a generated scene, its own task). :func:`generated_scene` reads one
+scene of the project's generator (``envs/scenes.py``, ``lovon run --scene
+heldout:SEED``) by its arrays' field names (the runtime never imports envs/);
+:func:`task_scene` lays a plan's targets out on an empty floor when no scene is
 given.
 """
 
@@ -42,6 +47,9 @@ CLASS_SIZES = {
 }
 DEFAULT_SIZE = (0.4, 0.4, 0.6)
 OBJECT_PREFIX = "lovon_object_"
+OBSTACLE_PREFIX = "lovon_obstacle_"
+WALL_RGBA = (0.72, 0.72, 0.75, 1.0)  # saturation 0.04
+FURNITURE_RGBA = (0.55, 0.42, 0.3, 1.0)  # saturation 0.45 (the colour detector's cut is 0.7)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,11 +83,41 @@ class SceneObject:
 
 
 @dataclasses.dataclass(frozen=True)
+class Obstacle:
+    """A static box the robot cannot walk through: a wall or a piece of furniture.
+
+    Attributes:
+        kind: ``"wall"`` or ``"furniture"``.
+        centre: (x, y, z) of its centre, m.
+        size: (x, y, z) extents, m.
+        yaw: Its heading, rad.
+    """
+
+    kind: str
+    centre: tuple[float, float, float]
+    size: tuple[float, float, float]
+    yaw: float = 0.0
+
+
+@dataclasses.dataclass(frozen=True)
 class SimScene:
-    """Objects and the robot's start pose (x m, y m, yaw rad)."""
+    """Objects, walls and furniture, and the robot's start pose (x m, y m, yaw rad).
+
+    Attributes:
+        objects: The detectable objects (visual boxes in their class colours).
+        start: The robot's start pose.
+        obstacles: Walls and furniture (collidable).
+        task: A generated scene's own task (its sub-goal instructions joined by
+            ", then "), None otherwise.
+        info: What the summary reports about a generated scene (split, family,
+            seed, objects), empty otherwise.
+    """
 
     objects: tuple[SceneObject, ...]
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    obstacles: tuple[Obstacle, ...] = ()
+    task: str | None = None
+    info: dict = dataclasses.field(default_factory=dict)
 
 
 def object_size(name: str) -> tuple[float, float, float]:
@@ -107,11 +145,52 @@ def task_scene(
     return SimScene(tuple(objects))
 
 
-def scene_model(robot: str, scene: SimScene):
-    """The robot's MuJoCo model with the scene's objects added (``mujoco.MjModel``).
+def generated_scene(arrays, info, class_names: Sequence[str]) -> SimScene:
+    """One scene of the project's generator as a :class:`SimScene`.
 
-    The objects are appended to the world body, so the robot's body, joint and
-    geom ids and its keyframes stay those of ``robots.load_model(robot)``.
+    Args:
+        arrays: One (unbatched) ``envs.scenes.Scene``, read by field name.
+        info: Its ``envs.scenes.SceneInfo`` (object names, instructions, family).
+        class_names: The bundle's class list (the colours' indices).
+
+    Raises:
+        ValueError: An object of a class the bundle does not know.
+    """
+    names = [str(n) for n in info.object_names]
+    objects = []
+    for j, name in enumerate(names):
+        if name not in class_names:
+            raise ValueError(f"the scene's {name!r} is not one of the bundle's classes")
+        pos, half = np.asarray(arrays.object_pos[j], float), np.asarray(arrays.object_half[j], float)
+        objects.append(SceneObject(name, list(class_names).index(name), (float(pos[0]), float(pos[1])),
+                                   tuple(float(2.0 * h) for h in half), float(arrays.object_yaw[j]),
+                                   float(pos[2] - half[2])))  # fmt: skip
+    obstacles = tuple(
+        Obstacle("wall" if int(arrays.obstacle_kind[i]) == 0 else "furniture",
+                 tuple(float(v) for v in arrays.obstacle_pos[i]),
+                 tuple(float(2.0 * v) for v in arrays.obstacle_half[i]), float(arrays.obstacle_yaw[i]))
+        for i in np.flatnonzero(arrays.obstacle_valid)
+    )  # fmt: skip
+    n = int(arrays.num_subgoals)
+    instructions = [str(i) for i in info.instructions[1 : n + 1]]  # row 0 comes before the task
+    start = tuple(float(v) for v in arrays.start)
+    report = {
+        "split": info.split, "family": info.family, "seed": int(info.seed), "index": int(info.index),
+        "start": [round(v, 3) for v in start], "obstacles": len(obstacles),
+        "objects": [{"name": o.name, "xyz": [round(v, 3) for v in (*o.position, o.base_height)]} for o in objects],
+        "goals": [names[int(g)] for g in arrays.goal_object[:n]], "instructions": instructions,
+    }  # fmt: skip
+    return SimScene(tuple(objects), start, obstacles, ", then ".join(instructions), report)
+
+
+def scene_model(robot: str, scene: SimScene):
+    """The robot's MuJoCo model with the scene added (``mujoco.MjModel``).
+
+    Objects and obstacles are bodies appended to the world body, so the robot's
+    body, joint and geom ids and its keyframes stay those of
+    ``robots.load_model(robot)``. Obstacles have ``contype`` 1 like the floor, so
+    they collide with the robot's feet and trunk (``conaffinity`` 1); objects
+    collide with nothing.
     """
     from lovon_jax.runtime import mujoco_robot  # noqa: F401  (MUJOCO_GL before mujoco)
     import mujoco
@@ -126,10 +205,16 @@ def scene_model(robot: str, scene: SimScene):
         body = spec.worldbody.add_body(
             name=name,
             pos=[*obj.position, obj.base_height + half[2]],
-            quat=[math.cos(obj.yaw / 2), 0.0, 0.0, math.sin(obj.yaw / 2)],
+            quat=list(_yaw_quat(obj.yaw)),
         )
         body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, material=name,
                       contype=0, conaffinity=0)  # fmt: skip
+    for i, box in enumerate(scene.obstacles):
+        name = f"{OBSTACLE_PREFIX}{i}"
+        body = spec.worldbody.add_body(name=name, pos=list(box.centre), quat=list(_yaw_quat(box.yaw)))
+        body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[s / 2.0 for s in box.size],
+                      rgba=list(WALL_RGBA if box.kind == "wall" else FURNITURE_RGBA), contype=1, conaffinity=0,
+                      condim=3)  # fmt: skip
     return spec.compile()
 
 
