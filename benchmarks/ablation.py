@@ -98,6 +98,26 @@ def summarize(results: dict[str, dict[int, dict[str, dict]]]) -> dict[str, dict[
     return table
 
 
+def paired_differences(results: dict[str, dict[int, dict[str, dict]]], arm: str,
+                       reference: str = "pretrained") -> dict[str, dict[str, dict]]:
+    """Per scenario, ``arm`` minus ``reference`` on the same seed (the same held-out
+    scenes): success, SPL and time to reach, over seeds (mean, min-max, t-interval)."""
+    out: dict[str, dict[str, dict]] = {}
+    seeds = sorted(set(results.get(arm, {})) & set(results.get(reference, {})))
+    for scenario in SCENARIOS:
+        pairs = [(results[arm][s][scenario], results[reference][s][scenario]) for s in seeds
+                 if scenario in results[arm][s] and scenario in results[reference][s]]  # fmt: skip
+        if not pairs:
+            continue
+        row = {}
+        for name in ("success_rate", "spl", "time_to_reach_s"):
+            values = [a[name] - b[name] for a, b in pairs if a.get(name) is not None and b.get(name) is not None]
+            if values:
+                row[name] = seed_interval(values)
+        out[scenario] = row
+    return out
+
+
 def _scenario_order(name: str) -> int:
     return SCENARIOS.index(name) if name in SCENARIOS else len(SCENARIOS)
 
@@ -136,7 +156,14 @@ def _fmt(cell: dict | None, digits: int = 3) -> str:
     return f"{cell['mean']:.{digits}f} ({cell['min']:.{digits}f}–{cell['max']:.{digits}f})"
 
 
-def markdown(table: dict, training: dict, pretrained_mission: float | None, meta: dict) -> str:
+def _signed(cell: dict | None, digits: int) -> str:
+    if cell is None:
+        return "-"
+    return f"{cell['mean']:+.{digits}f} ({cell['min']:+.{digits}f} to {cell['max']:+.{digits}f})"
+
+
+def markdown(table: dict, training: dict, pretrained_mission: float | None, meta: dict,
+             differences: dict | None = None) -> str:  # fmt: skip
     """The ablation's tables: figures per scenario and arm, then the training side."""
     lines = [
         f"# Ablation ({meta['preset']} preset, {meta['robot']}, held-out scenes, kinematic base)", "",
@@ -168,6 +195,16 @@ def markdown(table: dict, training: dict, pretrained_mission: float | None, meta
             lines.append(f"| {arm} | {', '.join(f'{v:,}' for v in t['env_steps'])} "
                          f"| {', '.join(str(v) for v in t['updates'])} | {_fmt(t['heldout_mission'], 4)} "
                          f"| {_fmt(t['heldout_drop_points'], 2)} |")  # fmt: skip
+    if differences:
+        lines += ["", ("Paired with pretrained on the same seed's scenes: arm minus pretrained, mean over seeds "
+                  "(min to max over seeds)."), "",
+                  "| scenario | arm | success | SPL | time to reach (s) |", "| --- | --- | --- | --- | --- |"]  # fmt: skip
+        for scenario in SCENARIOS:
+            for arm, per_scenario in differences.items():
+                d = per_scenario.get(scenario)
+                if d is not None:
+                    lines.append(f"| {scenario} | {arm} | {_signed(d.get('success_rate'), 3)} "
+                                 f"| {_signed(d.get('spl'), 3)} | {_signed(d.get('time_to_reach_s'), 1)} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -264,9 +301,11 @@ def write_summary(out: Path, results: dict, training: dict, meta: dict, wall_s: 
     record = {"meta": meta, "wall_s_this_invocation": round(wall_s, 1), "figures": table, "training": train_table,
               "training_per_seed": {a: {str(k): v for k, v in s.items()} for a, s in training.items()},
               "pretrained_heldout_mission": pretrained_mission}  # fmt: skip
+    differences = {arm: paired_differences(results, arm) for arm in TRAINED_ARMS if results.get(arm)}
+    record["vs_pretrained"] = differences
     record["plots"] = plot(table, out)
     (out / "ablation.json").write_text(json.dumps(record, indent=1) + "\n")
-    (out / "ablation.md").write_text(markdown(table, train_table, pretrained_mission, meta))
+    (out / "ablation.md").write_text(markdown(table, train_table, pretrained_mission, meta, differences))
     _log(f"wrote {out / 'ablation.md'} and {out / 'ablation.json'}")
     return record
 

@@ -86,6 +86,12 @@ def test_summary_means_and_intervals() -> None:
     assert moving["time_to_reach_s"]["n"] == 2  # the seed without a success has no time
     assert moving["time_to_reach_s"]["mean"] == pytest.approx(18.0)
     assert moving["tracking_sr"]["mean"] == pytest.approx(0.2)
+    reference = {seed: {k: {**r, "success_rate": r["success_rate"] - 0.1, "spl": 0.5}
+                        for k, r in per_seed.items()} for seed, per_seed in results["hybrid"].items()}  # fmt: skip
+    diff = ablation.paired_differences({**results, "pretrained": reference}, "hybrid")
+    assert diff["static"]["success_rate"]["mean"] == pytest.approx(0.1)
+    assert diff["static"]["spl"]["mean"] == pytest.approx(0.2)
+    assert diff["moving"]["time_to_reach_s"]["n"] == 2 and diff["moving"]["time_to_reach_s"]["mean"] == 0.0
     single = ablation.seed_interval([0.5])
     assert single["t95"] is None and single["mean"] == single["min"] == single["max"] == 0.5
 
