@@ -301,6 +301,10 @@ def write_summary(out: Path, results: dict, training: dict, meta: dict, wall_s: 
     record = {"meta": meta, "wall_s_this_invocation": round(wall_s, 1), "figures": table, "training": train_table,
               "training_per_seed": {a: {str(k): v for k, v in s.items()} for a, s in training.items()},
               "pretrained_heldout_mission": pretrained_mission}  # fmt: skip
+    keep = ("episodes", "success_rate", "success_ci95", "spl", "time_to_reach_s", "tracking", "n_searches",
+            "search_time_s", "collisions_per_episode", "false_successes")  # fmt: skip
+    record["per_seed"] = {arm: {str(seed): {scenario: {k: r[k] for k in keep if k in r} for scenario, r in per.items()}
+                                for seed, per in seeds.items()} for arm, seeds in results.items()}  # fmt: skip
     differences = {arm: paired_differences(results, arm) for arm in TRAINED_ARMS if results.get(arm)}
     record["vs_pretrained"] = differences
     record["plots"] = plot(table, out)
