@@ -55,7 +55,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from lovon_jax import rules, runtime, text
+from lovon_jax import runtime, text
 
 L2MM_HEAD_WIDTHS = (3, 4, 2)  # motion, mission logits, search logits
 EPS = 1e-6  # every LayerNorm (lovon_jax.models.encoder.LAYER_NORM_EPS)
@@ -309,41 +309,6 @@ class BuiltinEncoder(TorchEncoder):
 # ---------------------------------------------------------------------------
 
 
-def step_inputs(
-    language: runtime.LanguageRuntime, total: int, seed: int = 0
-) -> list[tuple]:
-    """The step arguments of ``runtime.measure_latency`` (same draws, same seed)."""
-    rng = np.random.default_rng(seed)
-    cur, cur_len = language.instruction_ids("go to the chair at 0.40 m/s")
-    prev, prev_len = language.instruction_ids("find the person at 0.50 m/s")
-    detected = rng.integers(0, language.num_classes, total)
-    detected[rng.random(total) < 0.2] = -1
-    numbers = rng.integers(0, 101, (5, total))
-    numbers[:, detected < 0] = 0
-    mission = np.arange(total) % len(rules.MISSION_STATES)
-    search = rng.integers(0, len(rules.SEARCH_STATES), total)
-    fixed = (
-        prev[None],
-        np.array([prev_len], np.int32),
-        cur[None],
-        np.array([cur_len], np.int32),
-    )
-
-    def column(a: np.ndarray, i: int) -> np.ndarray:
-        return a[i : i + 1].astype(np.int32)
-
-    return [
-        (
-            *fixed,
-            column(detected, i),
-            *(column(n, i) for n in numbers),
-            column(mission, i),
-            column(search, i),
-        )
-        for i in range(total)
-    ]
-
-
 def _heads(out: torch.Tensor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Motion, mission and search probabilities from the L2MM's heads [1, 9]."""
     motion, mission, search = out.split(L2MM_HEAD_WIDTHS, dim=-1)
@@ -572,7 +537,7 @@ def run(repeats: int, rounds: int, ioe_repeats: int, warmup: int = 50) -> dict:
                 size, tokenizer, vocab
             )
             steps = l2mm_steps(language, model, builtin)
-            inputs = step_inputs(language, warmup + repeats)
+            inputs = runtime.latency_step_inputs(language, warmup + repeats)
             ids = language.l2mm_ids(*inputs[0])
             encode_ms = []
             for item in inputs[:500]:

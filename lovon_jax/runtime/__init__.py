@@ -8,6 +8,7 @@ from lovon_jax.runtime.blas import limit_blas_threads
 from lovon_jax.runtime.language import (
     LanguageRuntime,
     StepOutput,
+    latency_step_inputs,
     measure_latency,
     softmax,
 )
@@ -39,6 +40,7 @@ __all__ = [
     "fuse_encoder",
     "ioe_forward",
     "l2mm_forward",
+    "latency_step_inputs",
     "limit_blas_threads",
     "measure_latency",
     "softmax",

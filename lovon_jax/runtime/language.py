@@ -277,6 +277,43 @@ def _check_range(name: str, values: np.ndarray, low: int, high: int) -> None:
         raise ValueError(f"{name} must be in [{low}, {high}), got {values}")
 
 
+def latency_step_inputs(
+    runtime: LanguageRuntime,
+    total: int,
+    seed: int = 0,
+    instruction: str = "go to the chair at 0.40 m/s",
+    previous: str = "find the person at 0.50 m/s",
+) -> list[tuple]:
+    """``total`` argument tuples of :meth:`LanguageRuntime.step` at batch 1, as on the
+    robot: the instructions tokenized once, a new seeded detection every step, and
+    no step equal to the last (whose outputs would be reused)."""
+    rng = np.random.default_rng(seed)
+    cur, cur_len = runtime.instruction_ids(instruction)
+    prev, prev_len = runtime.instruction_ids(previous)
+    detected = rng.integers(0, runtime.num_classes, total)
+    detected[rng.random(total) < 0.2] = -1
+    numbers = rng.integers(0, 101, (5, total))
+    numbers[:, detected < 0] = 0
+    # The mission state cycles: no two steps alike, so no step reuses the last.
+    mission = np.arange(total) % len(rules.MISSION_STATES)
+    search = rng.integers(0, len(rules.SEARCH_STATES), total)
+    fixed = (prev[None], np.array([prev_len], np.int32), cur[None], np.array([cur_len], np.int32))
+
+    def column(a: np.ndarray, i: int) -> np.ndarray:
+        return a[i : i + 1].astype(np.int32)
+
+    return [
+        (
+            *fixed,
+            column(detected, i),
+            *(column(n, i) for n in numbers),
+            column(mission, i),
+            column(search, i),
+        )
+        for i in range(total)
+    ]
+
+
 def measure_latency(
     runtime: LanguageRuntime,
     repeats: int = 1000,
@@ -307,33 +344,9 @@ def measure_latency(
     """
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats}")
-    rng = np.random.default_rng(seed)
-    total = warmup + repeats
-    cur, cur_len = runtime.instruction_ids(instruction)
-    prev, prev_len = runtime.instruction_ids(previous)
-    detected = rng.integers(0, runtime.num_classes, total)
-    detected[rng.random(total) < 0.2] = -1
-    numbers = rng.integers(0, 101, (5, total))
-    numbers[:, detected < 0] = 0
-    # The mission state cycles: no two steps alike, so no step reuses the last.
-    mission = np.arange(total) % len(rules.MISSION_STATES)
-    search = rng.integers(0, len(rules.SEARCH_STATES), total)
-    fixed = (
-        prev[None],
-        np.array([prev_len], np.int32),
-        cur[None],
-        np.array([cur_len], np.int32),
-    )
-    column = lambda a, i: a[i : i + 1].astype(np.int32)
     times = np.empty(repeats)
-    for i in range(total):
-        args = (
-            *fixed,
-            column(detected, i),
-            *(column(n, i) for n in numbers),
-            column(mission, i),
-            column(search, i),
-        )
+    steps = latency_step_inputs(runtime, warmup + repeats, seed, instruction, previous)
+    for i, args in enumerate(steps):
         start = time.perf_counter()
         runtime.step(*args)
         if i >= warmup:
