@@ -30,7 +30,6 @@ from lovon_jax.runtime.locomotion_policy import (
 )
 
 SHIPPED_GO2 = Path(robots.robot_dir("go2")) / "policy"
-SHIPPED_H1_2 = Path(robots.robot_dir("h1_2")) / "policy"
 
 # MJX (float32, impl="jax") and MuJoCo's C engine (float64) agree to rounding at
 # first and drift apart slowly, fastest at foot impacts. Measured worst case over
@@ -263,21 +262,35 @@ def test_shipped_go2_policy_walks() -> None:
     assert error <= 0.1, error
 
 
-def test_shipped_h1_2_policy_turns_on_the_spot_and_walks() -> None:
-    """The shipped H1-2 policy turns on the spot at 0.3 rad/s (LOVON's search) and
-    walks forward, 10 s each on plain MuJoCo, without falling."""
+# (robot, command, tolerance on the commanded axis' mean, m/s or rad/s): LOVON's search
+# turns on the spot, its approach walks forward; the quadrupeds also step back and aside.
+SHIPPED_MOVES = [
+    ("go2", (0.0, 0.0, 0.3), 0.075),
+    ("go2", (-0.5, 0.0, 0.0), 0.075),
+    ("go2", (0.0, 0.3, 0.0), 0.075),
+    ("b2", (0.5, 0.0, 0.0), 0.15),
+    ("b2", (0.0, 0.0, 0.3), 0.1),
+    ("b2", (-0.5, 0.0, 0.0), 0.1),
+    ("h1_2", (0.0, 0.0, 0.3), 0.05),
+    ("h1_2", (0.5, 0.0, 0.0), 0.15),
+]
+
+
+@pytest.mark.parametrize("robot_name, command, tolerance", SHIPPED_MOVES)
+def test_shipped_policies_follow_turns_and_steps(robot_name, command, tolerance) -> None:
+    """Each shipped policy follows the command for 10 s on plain MuJoCo without falling:
+    the commanded axis' mean after 1 s is within ``tolerance``, the others stay small."""
     settle_s, seconds = 1.0, 10.0
-    turned, walked = [], 0.0
-    for command in ((0.0, 0.0, 0.3), (0.5, 0.0, 0.0)):
-        with mr.MujocoRobot.from_policy_dir(SHIPPED_H1_2) as sim:
-            start = sim.reset().position
-            sim.set_command(*command)
-            for i in range(round(seconds / sim.control_dt)):
-                state = sim.step()
-                assert not state.fallen, f"{command}: fell at t = {state.time:.2f} s"
-                if command[2] and (i + 1) * sim.control_dt > settle_s:
-                    turned.append(state.ang_vel[2])
-            if not command[2]:
-                walked = float(np.linalg.norm(state.position[:2] - start[:2]))
-    assert abs(float(np.mean(turned)) - 0.3) <= 0.05, np.mean(turned)
-    assert walked >= 3.0, walked
+    axis = int(np.flatnonzero(command)[0])
+    achieved = []
+    with mr.MujocoRobot.from_policy_dir(Path(robots.robot_dir(robot_name)) / "policy") as sim:
+        sim.reset()
+        sim.set_command(*command)
+        for i in range(round(seconds / sim.control_dt)):
+            state = sim.step()
+            assert not state.fallen, f"{command}: fell at t = {state.time:.2f} s"
+            if (i + 1) * sim.control_dt > settle_s:
+                achieved.append([*state.lin_vel[:2], state.ang_vel[2]])
+    mean = np.mean(achieved, axis=0)
+    assert abs(mean[axis] - command[axis]) <= tolerance, mean
+    assert np.all(np.abs(np.delete(mean, axis)) <= 0.15), mean

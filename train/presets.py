@@ -188,6 +188,11 @@ LOCOMOTION_PRESETS: dict[str, LocomotionConfig] = {
 }
 # A biped needs longer to learn to balance than a quadruped.
 _ROBOT_TIMESTEPS = {("gpu", "h1_2"): 250_000_000}
+# The air time a step must exceed to earn the air-time reward, by the robot's natural swing
+# time (about sqrt(leg length)): at legged_gym's 0.5 s every touchdown of a Go2's 0.2-0.25 s
+# trot swing costs, about 2 per second against the 0.2 per second that turning on the spot at
+# 0.3 rad/s gains, so the Go2 learnt to stand instead of turning on the spot.
+_ROBOT_AIR_TIME_S = {"go2": 0.2, "b2": 0.25, "h1_2": 0.5}
 
 
 def locomotion_preset(name: str, robot: str) -> LocomotionConfig:
@@ -197,6 +202,11 @@ def locomotion_preset(name: str, robot: str) -> LocomotionConfig:
     steps = _ROBOT_TIMESTEPS.get((name, robot))
     if steps:
         config = dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, num_timesteps=steps))
+    if robot in _ROBOT_AIR_TIME_S:
+        rewards = dataclasses.replace(
+            config.env.rewards, feet_air_time_threshold=_ROBOT_AIR_TIME_S[robot]
+        )
+        config = dataclasses.replace(config, env=dataclasses.replace(config.env, rewards=rewards))
     return config
 
 
