@@ -26,25 +26,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from lovon_jax.envs.scenes_layout import CLASS_SIZES
 from lovon_jax.perception.detectors import ProjectedObject, class_color
 from lovon_jax.runtime.locomotion_policy import LocomotionPolicy
 
-# Sizes (x, y, z extents, m) true to a few classes; others get DEFAULT_SIZE.
-CLASS_SIZES = {
-    "person": (0.3, 0.5, 1.7),
-    "chair": (0.45, 0.45, 0.9),
-    "couch": (0.9, 1.8, 0.85),
-    "backpack": (0.2, 0.3, 0.45),
-    "suitcase": (0.25, 0.45, 0.65),
-    "potted plant": (0.4, 0.4, 0.8),
-    "dog": (0.7, 0.3, 0.6),
-    "bench": (0.5, 1.5, 0.8),
-    "dining table": (0.9, 1.4, 0.75),
-    "tv": (0.15, 1.0, 0.6),
-    "refrigerator": (0.7, 0.7, 1.8),
-    "bicycle": (1.7, 0.5, 1.0),
-    "car": (4.5, 1.8, 1.5),
-}
+# Classes without a size in the scene generator's table (x, y, z extents, m).
 DEFAULT_SIZE = (0.4, 0.4, 0.6)
 OBJECT_PREFIX = "lovon_object_"
 OBSTACLE_PREFIX = "lovon_obstacle_"
@@ -121,7 +107,8 @@ class SimScene:
 
 
 def object_size(name: str) -> tuple[float, float, float]:
-    return CLASS_SIZES.get(name, DEFAULT_SIZE)
+    """The class's true size, as the navigation scenes use it."""
+    return CLASS_SIZES[name][:3] if name in CLASS_SIZES else DEFAULT_SIZE
 
 
 def task_scene(
