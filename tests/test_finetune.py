@@ -73,6 +73,41 @@ def test_cut_fine_tuning_resumes_and_tracks_heldout_accuracy(navigation_run) -> 
     assert "heldout_drop_points" in second
 
 
+def test_best_is_the_highest_validation_success_and_its_params_score_it(navigation_run,
+                                                                       language_run: Path) -> None:
+    """best/ holds the pretrained L2MM or a call's, whichever scored highest on the
+    validation scenes (ties: the earliest), and those params score that again."""
+    from lovon_jax.envs.navigation import make_nav_env
+    from lovon_jax.train import finetune
+    from lovon_jax.train.pretrain import load_language_run
+
+    out, _, second = navigation_run
+    records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    best = json.loads((out / "best.json").read_text())
+    assert second["best"] == best
+    config = apply_overrides(navigation_preset("test"), ["nav.kinematic=true"])
+    language = load_language_run(language_run)
+    scenes = finetune.scene_pool(config, "go2", language, config.validation_scenes_per_scenario,
+                                 finetune.VALIDATION_SEED_OFFSET)  # fmt: skip
+    validate = finetune.make_validation(make_nav_env("go2", config.nav), language, scenes, config.scene_seed)
+    pretrained_mission = second["heldout_pretrained"]["heldout/mission"]
+    eligible = [100 * (pretrained_mission - r["heldout/mission"]) <= config.max_grounding_drop_points
+                for r in records]  # fmt: skip
+    scores = [validate(language.params["l2mm"])] + [
+        r["validation/success"] if ok else -1.0 for r, ok in zip(records, eligible)]
+    assert best["call"] == int(np.argmax(scores)) - 1
+    assert validate(load_language_run(out).params["l2mm"]) == best["validation/success"] == max(scores)
+
+
+def test_a_call_replaces_the_best_only_if_higher_and_grounded() -> None:
+    from lovon_jax.train.finetune import replaces_best
+
+    best = {"validation/success": 0.5}
+    assert replaces_best(best, {"validation/success": 0.6, "heldout_drop_points": 0.2}, 0.5)
+    assert not replaces_best(best, {"validation/success": 0.5, "heldout_drop_points": 0.0}, 0.5)
+    assert not replaces_best(best, {"validation/success": 0.9, "heldout_drop_points": 0.7}, 0.5)
+
+
 def test_fine_tuned_run_loads_as_a_language_run(navigation_run, language_run: Path) -> None:
     from lovon_jax.train.pretrain import load_language_run
 
@@ -83,7 +118,8 @@ def test_fine_tuned_run_loads_as_a_language_run(navigation_run, language_run: Pa
     assert all(np.array_equal(a, b) for a, b in leaves)  # the IOE is not fine-tuned
     moved = [not np.array_equal(a, b) for a, b in
              zip(jax.tree.leaves(tuned.params["l2mm"]), jax.tree.leaves(pretrained.params["l2mm"]))]  # fmt: skip
-    assert any(moved)  # the L2MM was trained
+    # a call's parameters (the L2MM was trained), or the pretrained ones kept as the best
+    assert any(moved) == (navigation_run[2]["best"]["call"] >= 0)
 
 
 def test_another_config_is_refused(navigation_run, language_run: Path) -> None:

@@ -16,12 +16,16 @@ where w_imitation is annealed linearly from ``imitation_start`` to
 ``imitation_end`` over the run. The IOE is not trained here (it reads the
 instruction only); it is carried into the stage's parameters unchanged. After
 every call the synthetic held-out accuracy of the L2MM is measured and logged next
-to the pretrained model's.
+to the pretrained model's, and so is its success on validation scenes (train split,
+seeds the training pool does not use): the stage's result is the best of the
+pretrained L2MM and every call's, by validation success among those whose grounding
+stayed within ``max_grounding_drop_points``, so a fine-tuning that goes wrong falls
+back to what it started from instead of handing on its last parameters.
 
 The run directory: ``config.json`` (stage "navigation", robot, the language run it
 started from), ``metrics.jsonl``, ``tb/``, ``checkpoints/``, ``best/`` (the
-parameters {"l2mm", "ioe"} in the language stage's format, so eval, predict and
-export read it like a language run), ``vocab.json`` and ``summary.json``. With
+chosen parameters {"l2mm", "ioe"} in the language stage's format, so eval, predict
+and export read it like a language run), ``best.json`` (which call, its figures), ``vocab.json`` and ``summary.json``. With
 several processes (``train/distributed.py``) process 0 alone writes it; each process
 reads the language run (and the locomotion policy) from its own disk.
 """
@@ -43,8 +47,10 @@ from lovon_jax.envs.navigation import (
     NavEnv,
     NavState,
     episode_success,
+    make_l2mm_policy,
     make_nav_env,
 )
+from lovon_jax.envs.navigation_rollout import make_rollout
 
 from lovon_jax import config as config_lib
 from lovon_jax.models.language import l2mm_forward
@@ -214,16 +220,68 @@ def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthet
     return loss
 
 
-def scene_pool(config: NavigationConfig, robot: str, language: LanguageRun) -> scenes_lib.Scene:
-    """The training scenes (train split), every scenario of the config, stacked."""
+VALIDATION_SEED_OFFSET = 500  # validation scenes: train split, seeds the pool never uses
+
+
+def scene_pool(config: NavigationConfig, robot: str, language: LanguageRun, num: int | None = None,
+               seed_offset: int = 0) -> scenes_lib.Scene:  # fmt: skip
+    """Train-split scenes of every scenario of the config, stacked: the training pool
+    (``num`` = scenes_per_scenario), or with a seed offset the validation scenes."""
     pools = []
     for i, scenario in enumerate(config.scenarios):
-        pool, _ = scenes_lib.generate_scenes(robot, "train", scenario, config.scenes_per_scenario,
-                                             config.scene_seed + 1000 * i, language.vocab,
+        pool, _ = scenes_lib.generate_scenes(robot, "train", scenario, num or config.scenes_per_scenario,
+                                             config.scene_seed + 1000 * i + seed_offset, language.vocab,
                                              language.tokenizer, config.scenes,
                                              config.nav.control_dt)  # fmt: skip
         pools.append(pool)
     return jax.tree.map(lambda *xs: np.concatenate(xs), *pools)
+
+
+def make_validation(env: NavEnv, language: LanguageRun, scenes: scenes_lib.Scene, seed: int):
+    """``success(l2mm_params) -> float``: the share of the validation scenes the L2MM
+    completes, each played once to its time limit with the deterministic action
+    (predicted motion, argmax states) and a fixed key, so equal params score equally."""
+    scenes = jax.tree.map(jnp.asarray, scenes)
+    keys = jax.random.split(jax.random.PRNGKey(seed), int(scenes.num_subgoals.shape[0]))
+
+    @jax.jit
+    def success(l2mm_params):
+        policy = make_l2mm_policy(language.models, {"l2mm": l2mm_params, "ioe": language.params["ioe"]})
+        final, _ = make_rollout(env, policy, env.config.episode_steps)(scenes, keys)
+        return jnp.mean(episode_success(final).astype(jnp.float32))
+
+    return lambda l2mm_params: float(success(jax.device_get(l2mm_params)))
+
+
+def replaces_best(best: dict, candidate: dict, max_drop_points: float) -> bool:
+    """Whether a call's figures (``validation/success``, ``heldout_drop_points``) make
+    it the new best: strictly higher validation success, grounding within budget."""
+    return (candidate["heldout_drop_points"] <= max_drop_points
+            and candidate["validation/success"] > best["validation/success"])  # fmt: skip
+
+
+def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
+    """(record, L2MM params) of the best so far, the same on every process: a resumed
+    run's ``best/``, else the pretrained L2MM (call -1, saved as ``best/``). Its
+    validation success is measured again, so the record describes these params even
+    if a run was killed between writing ``best/`` and ``best.json``."""
+    record, params = {"call": -1, "heldout_drop_points": 0.0}, language.params["l2mm"]
+    if distributed.is_primary() and (out / "best.json").exists():
+        record = json.loads((out / "best.json").read_text())
+        params = checkpoint.load_params(out / "best")["l2mm"]
+    call, drop, params = distributed.from_primary(
+        (np.int32(record["call"]), np.float32(record["heldout_drop_points"]), params))
+    record = {"call": int(call), "validation/success": validate(params), "heldout_drop_points": float(drop)}
+    distributed.run_on_primary(lambda: save_best(out, {"l2mm": params, "ioe": language.params["ioe"]}, record))
+    return record, params
+
+
+def save_best(out: Path, params: dict, record: dict) -> None:
+    """``best/`` (Orbax, written atomically) and then ``best.json`` describing it."""
+    checkpoint.save_params(out / "best", params)
+    tmp = out / "best.json.tmp"
+    tmp.write_text(json.dumps(record, indent=2))
+    tmp.replace(out / "best.json")
 
 
 def _claim(out: Path, robot: str, config: NavigationConfig, language: LanguageRun) -> None:
@@ -283,18 +341,49 @@ def train_navigation(
     pretrained = heldout_accuracy(language.params["l2mm"])
     log(f"pretrained L2MM: held-out mission {pretrained['heldout/mission']:.4f}, "
         f"search {pretrained['heldout/search']:.4f}")  # fmt: skip
+
+    def drop_points(accuracy: dict) -> float:
+        return round(100 * (pretrained["heldout/mission"] - accuracy["heldout/mission"]), 3)
+
+    validate, best, best_l2mm = None, None, None
+    if config.validation_scenes_per_scenario > 0:
+        validation = scene_pool(config, robot, language, config.validation_scenes_per_scenario,
+                                VALIDATION_SEED_OFFSET)  # fmt: skip
+        validate = make_validation(env, language, validation, config.scene_seed)
+        best, best_l2mm = start_best(out, language, validate)
+        log(f"validation success: {best['validation/success']:.3f} (best so far: call {best['call'] + 1})")
+
+    def after_call(s: ppo.TrainingState) -> dict:
+        nonlocal best, best_l2mm
+        record = heldout_accuracy(s.params.policy["l2mm"])
+        if validate is None:
+            return record
+        l2mm = jax.device_get(s.params.policy["l2mm"])
+        record["validation/success"] = validate(l2mm)
+        candidate = {"call": int(jax.device_get(s.env_steps)) // config.ppo.steps_per_call - 1,
+                     "validation/success": record["validation/success"],
+                     "heldout_drop_points": drop_points(record)}  # fmt: skip
+        if replaces_best(best, candidate, config.max_grounding_drop_points):
+            best, best_l2mm = candidate, l2mm
+            distributed.run_on_primary(
+                lambda: save_best(out, {"l2mm": l2mm, "ioe": language.params["ioe"]}, candidate))
+            log(f"call {candidate['call'] + 1}: the best so far")
+        return record
+
     loss = make_loss(networks, config, language, synthetic)
     state, run = ppo_loop.run_calls(
         out, state, env_fns, networks, optimizer, config.ppo, mesh, log=log, loss=loss,
-        max_seconds=max_seconds, after_call=lambda s: heldout_accuracy(s.params.policy["l2mm"]),
+        max_seconds=max_seconds, after_call=after_call,
     )  # fmt: skip
-    params = {"l2mm": jax.device_get(state.params.policy["l2mm"]), "ioe": language.params["ioe"]}
-    distributed.run_on_primary(lambda: checkpoint.save_params(out / "best", params))
-    final = heldout_accuracy(params["l2mm"])
+    if validate is None:  # keep the last call's parameters
+        best_l2mm = jax.device_get(state.params.policy["l2mm"])
+        params = {"l2mm": best_l2mm, "ioe": language.params["ioe"]}
+        distributed.run_on_primary(lambda: checkpoint.save_params(out / "best", params))
+    final = heldout_accuracy(best_l2mm)
     summary = {
         "stage": "navigation", "robot": robot, **run,
-        "heldout_pretrained": pretrained, "heldout_finetuned": final,
-        "heldout_drop_points": round(100 * (pretrained["heldout/mission"] - final["heldout/mission"]), 3),
+        "best": best, "heldout_pretrained": pretrained, "heldout_finetuned": final,
+        "heldout_drop_points": drop_points(final),
     }  # fmt: skip
     distributed.run_on_primary(lambda: (out / "summary.json").write_text(json.dumps(summary, indent=2)))
     return summary

@@ -235,6 +235,14 @@ class NavigationConfig:
         grounding_samples: synthetic training samples drawn for it.
         heldout_samples: synthetic held-out samples measured after every call.
         init_log_std: initial log standard deviation of the motion (m/s, rad/s).
+        validation_scenes_per_scenario: validation scenes per scenario (train split,
+            seeds the training pool does not use; never held-out ones). Before training
+            and after every call the L2MM runs them deterministically, and ``best/``
+            keeps the parameters with the highest validation success (the pretrained
+            ones until a call beats them); 0 keeps the last call's parameters.
+        max_grounding_drop_points: a call whose synthetic held-out mission accuracy
+            is more than this many points below the pretrained model's is not
+            eligible as the best.
     """
 
     nav: NavConfig = NavConfig(kinematic=False)
@@ -255,6 +263,8 @@ class NavigationConfig:
     grounding_samples: int = 100_000
     heldout_samples: int = 5_000
     init_log_std: float = -2.3
+    validation_scenes_per_scenario: int = 32
+    max_grounding_drop_points: float = 0.5
 
 
 NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
@@ -265,6 +275,7 @@ NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
                       normalize_observations=False, num_timesteps=32, iterations_per_call=1,
                       value_hidden=(16,)),
         grounding_batch=32, grounding_samples=1_000, heldout_samples=500,
+        validation_scenes_per_scenario=2,
     ),
     "cpu": NavigationConfig(
         nav=NavConfig(kinematic=True), scenes_per_scenario=32,
@@ -273,6 +284,7 @@ NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
                       normalize_observations=False, num_timesteps=100_000, iterations_per_call=5,
                       value_hidden=(64, 64)),  # the L2MM's SGD dominates on a CPU: ~7 s per iteration
         grounding_batch=64, grounding_samples=20_000, heldout_samples=2_000,
+        validation_scenes_per_scenario=12,
     ),
     "gpu": NavigationConfig(),
     "paper": NavigationConfig(ppo=dataclasses.replace(NavigationConfig().ppo, num_timesteps=60_000_000)),
