@@ -351,7 +351,8 @@ def train_navigation(
                                 VALIDATION_SEED_OFFSET)  # fmt: skip
         validate = make_validation(env, language, validation, config.scene_seed)
         best, best_l2mm = start_best(out, language, validate)
-        log(f"validation success: {best['validation/success']:.3f} (best so far: call {best['call'] + 1})")
+        which = "the pretrained L2MM" if best["call"] < 0 else f"call {best['call'] + 1}"
+        log(f"validation success of the best so far ({which}): {best['validation/success']:.3f}")
 
     def after_call(s: ppo.TrainingState) -> dict:
         nonlocal best, best_l2mm
@@ -367,7 +368,8 @@ def train_navigation(
             best, best_l2mm = candidate, l2mm
             distributed.run_on_primary(
                 lambda: save_best(out, {"l2mm": l2mm, "ioe": language.params["ioe"]}, candidate))
-            log(f"call {candidate['call'] + 1}: the best so far")
+            log(f"call {candidate['call'] + 1}: the best so far (validation success "
+                f"{candidate['validation/success']:.3f})")  # fmt: skip
         return record
 
     loss = make_loss(networks, config, language, synthetic)
