@@ -25,9 +25,10 @@ back to what it started from instead of handing on its last parameters.
 The run directory: ``config.json`` (stage "navigation", robot, the language run it
 started from), ``metrics.jsonl``, ``tb/``, ``checkpoints/``, ``best/`` (the
 chosen parameters {"l2mm", "ioe"} in the language stage's format, so eval, predict
-and export read it like a language run), ``best.json`` (which call, its figures), ``vocab.json`` and ``summary.json``. With
-several processes (``train/distributed.py``) process 0 alone writes it; each process
-reads the language run (and the locomotion policy) from its own disk.
+and export read it like a language run), ``best.json`` (which call, its figures),
+``vocab.json`` and ``summary.json``. With several processes (``train/distributed.py``)
+process 0 alone writes it; each process reads the language run (and the locomotion
+policy) from its own disk.
 """
 
 from __future__ import annotations
