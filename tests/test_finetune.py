@@ -87,9 +87,7 @@ def test_best_is_the_highest_validation_success_and_its_params_score_it(navigati
     assert second["best"] == best
     config = apply_overrides(navigation_preset("test"), ["nav.kinematic=true"])
     language = load_language_run(language_run)
-    scenes = finetune.scene_pool(config, "go2", language, config.validation_scenes_per_scenario,
-                                 finetune.VALIDATION_SEED_OFFSET)  # fmt: skip
-    validate = finetune.make_validation(make_nav_env("go2", config.nav), language, scenes, config.scene_seed)
+    validate = finetune.make_validation(make_nav_env("go2", config.nav), config, "go2", language)
     pretrained_mission = second["heldout_pretrained"]["heldout/mission"]
     eligible = [100 * (pretrained_mission - r["heldout/mission"]) <= config.max_grounding_drop_points
                 for r in records]  # fmt: skip

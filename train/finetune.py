@@ -238,12 +238,15 @@ def scene_pool(config: NavigationConfig, robot: str, language: LanguageRun, num:
     return jax.tree.map(lambda *xs: np.concatenate(xs), *pools)
 
 
-def make_validation(env: NavEnv, language: LanguageRun, scenes: scenes_lib.Scene, seed: int):
-    """``success(l2mm_params) -> float``: the share of the validation scenes the L2MM
-    completes, each played once to its time limit with the deterministic action
-    (predicted motion, argmax states) and a fixed key, so equal params score equally."""
+def make_validation(env: NavEnv, config: NavigationConfig, robot: str, language: LanguageRun):
+    """``success(l2mm_params) -> float``: the share of the validation scenes (train
+    split, ``validation_scenes_per_scenario`` of each scenario, seeds the training pool
+    never uses) the L2MM completes, each played once to its time limit with the
+    deterministic action (predicted motion, argmax states) and a fixed key, so equal
+    params score equally."""
+    scenes = scene_pool(config, robot, language, config.validation_scenes_per_scenario, VALIDATION_SEED_OFFSET)
     scenes = jax.tree.map(jnp.asarray, scenes)
-    keys = jax.random.split(jax.random.PRNGKey(seed), int(scenes.num_subgoals.shape[0]))
+    keys = jax.random.split(jax.random.PRNGKey(config.scene_seed), int(scenes.num_subgoals.shape[0]))
 
     @jax.jit
     def success(l2mm_params):
@@ -273,13 +276,20 @@ def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
     call, drop, params = distributed.from_primary(
         (np.int32(record["call"]), np.float32(record["heldout_drop_points"]), params))
     record = {"call": int(call), "validation/success": validate(params), "heldout_drop_points": float(drop)}
-    distributed.run_on_primary(lambda: save_best(out, {"l2mm": params, "ioe": language.params["ioe"]}, record))
+    if record["call"] < 0:  # a fresh run: the pretrained L2MM is the best so far
+        distributed.run_on_primary(lambda: save_best(out, {"l2mm": params, "ioe": language.params["ioe"]}, record))
+    else:  # resumed: best/ is already there; only its record is brought up to date
+        distributed.run_on_primary(lambda: _write_best_record(out, record))
     return record, params
 
 
 def save_best(out: Path, params: dict, record: dict) -> None:
     """``best/`` (Orbax, written atomically) and then ``best.json`` describing it."""
     checkpoint.save_params(out / "best", params)
+    _write_best_record(out, record)
+
+
+def _write_best_record(out: Path, record: dict) -> None:
     tmp = out / "best.json.tmp"
     tmp.write_text(json.dumps(record, indent=2))
     tmp.replace(out / "best.json")
@@ -348,9 +358,7 @@ def train_navigation(
 
     validate, best, best_l2mm = None, None, None
     if config.validation_scenes_per_scenario > 0:
-        validation = scene_pool(config, robot, language, config.validation_scenes_per_scenario,
-                                VALIDATION_SEED_OFFSET)  # fmt: skip
-        validate = make_validation(env, language, validation, config.scene_seed)
+        validate = make_validation(env, config, robot, language)
         best, best_l2mm = start_best(out, language, validate)
         which = "the pretrained L2MM" if best["call"] < 0 else f"call {best['call'] + 1}"
         log(f"validation success of the best so far ({which}): {best['validation/success']:.3f}")
