@@ -16,8 +16,17 @@ Two formats:
 
 Options the reference lacks (off by default, so the default matches it):
 ``distractor_prob`` shows a detection of another class (labelled as NULL, since the
-detector is asked for the target), and ``consistent_boxes`` keeps the whole box
-inside the image.
+detector is asked for the target), ``consistent_boxes`` keeps the whole box
+inside the image, ``boundary_prob`` draws boxes near the target class's success
+thresholds and ``full_extent_prob`` boxes that fill the image along an axis.
+
+Why the last two: the reference's uniform w and h in [0, 1) give a class a share
+of the success labels in proportion to its success region, so a class with a
+narrow one (person: h >= 0.95, 3 % of the square) is hardly ever shown succeeding,
+and 1.00 (a close-up clipped at both borders, as a person near a B2's camera
+always is) is printed in 0.5 % of boxes. A small model trained so never learns the
+person's threshold and reads w or h = 1.00 wrongly (measured on the cpu preset's
+L2MM: docs/navigation.md, "B2 following").
 """
 
 from __future__ import annotations
@@ -66,6 +75,12 @@ class GeneratorOptions:
         conf_std: standard deviation of the confidence draw.
         distractor_prob: probability that a detection is of another class (NULL).
         consistent_boxes: keep the whole box inside the image.
+        boundary_prob: probability that a detection's w and h are drawn within
+            ``boundary_width`` of the target class's thresholds (every class's
+            success boundary gets samples, whatever the size of its region).
+        boundary_width: half-width of that band.
+        full_extent_prob: probability that w (and, drawn apart, h) is 1.00: the
+            object fills the image along that axis.
         balance: balance by rejection (off: the raw draws).
     """
 
@@ -78,6 +93,9 @@ class GeneratorOptions:
     conf_std: float = 0.2
     distractor_prob: float = 0.0
     consistent_boxes: bool = False
+    boundary_prob: float = 0.0
+    boundary_width: float = 0.1
+    full_extent_prob: float = 0.0
     balance: bool = True
 
 
@@ -146,8 +164,18 @@ def _draw_instructions(rng, n, template_pool, arrays: VocabArrays, options):
     return template, phrase, speed_c
 
 
-def _draw_box(rng, n, options):
+def _draw_box(rng, n, options, w_threshold, h_threshold):
+    """Box centre and size in [0, 1]; the thresholds (fractions, [n]) are the target
+    class's. An option at 0 draws nothing, so the default draws stay the reference's."""
     w, h = rng.random(n), rng.random(n)
+    if options.boundary_prob > 0.0:
+        near = rng.random(n) < options.boundary_prob
+        band = options.boundary_width * (2 * rng.random((2, n)) - 1)
+        w = np.where(near, np.clip(w_threshold + band[0], 0.0, 1.0), w)
+        h = np.where(near, np.clip(h_threshold + band[1], 0.0, 1.0), h)
+    if options.full_extent_prob > 0.0:
+        full = rng.random((2, n)) < options.full_extent_prob
+        w, h = np.where(full[0], 1.0, w), np.where(full[1], 1.0, h)
     if options.consistent_boxes:
         cx = w / 2 + rng.random(n) * (1 - w)
         cy = h / 2 + rng.random(n) * (1 - h)
@@ -171,11 +199,12 @@ def draw_candidates(
     same = (t0 == t1) & (p0 == p1) & (s0 == s1)
     detected = rng.random(n) < options.detect_prob
     conf = np.clip(rng.normal(options.conf_mean, options.conf_std, n), 0.0, 1.0)
-    box = _draw_box(rng, n, options)
+    target = arrays.phrase_class[p1].astype(np.int64)
+    box = _draw_box(rng, n, options, arrays.w_threshold_c[target] / 100,
+                    arrays.h_threshold_c[target] / 100)  # fmt: skip
     conf_c, cx_c, cy_c, w_c, h_c = (
         np.where(detected, rules.to_centi(v), 0) for v in (conf, *box)
     )
-    target = arrays.phrase_class[p1].astype(np.int64)
     # with one class there is no other class to show: never a distractor
     distractor = detected & (rng.random(n) < options.distractor_prob)
     distractor &= arrays.num_classes > 1

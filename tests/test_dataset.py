@@ -644,3 +644,34 @@ def test_consistent_boxes_stay_inside():
     assert inside(tight).all()
     assert inside(loose).mean() < 0.6  # the reference's boxes often poke out
     assert_labels_match_rules(tight, VOCAB)
+
+
+def test_boundary_and_full_extent_boxes_teach_narrow_thresholds():
+    # The person's success region (w >= 0.32, h >= 0.95) is 3 % of the square: drawn
+    # uniformly it is hardly ever shown succeeding; with boundary draws it is.
+    options = GeneratorOptions(boundary_prob=0.5, full_extent_prob=0.1, balance=False)
+    plain = dataset.generate(VOCAB, 20000, seed=9, options=RAW)
+    focused = dataset.generate(VOCAB, 20000, seed=9, options=options)
+    arrays = dataset.VocabArrays(VOCAB)
+
+    def near_threshold(c):
+        target = arrays.phrase_class[c.phrase_1]
+        detected = c.detected_class >= 0
+        near_w = np.abs(c.w - arrays.w_threshold_c[target]) <= 10
+        near_h = np.abs(c.h - arrays.h_threshold_c[target]) <= 10
+        return float((detected & near_w & near_h).mean())
+
+    assert near_threshold(focused) > 0.3 > 0.1 > near_threshold(plain)
+    detected = focused.detected_class >= 0
+    full_w = float(np.mean(focused.w[detected] == 100))
+    assert 0.08 < full_w < 0.2  # 0.1 drawn, plus boundary draws clipped at 1.00
+    assert float(np.mean(plain.w[plain.detected_class >= 0] == 100)) < 0.01
+    assert_labels_match_rules(focused, VOCAB)
+
+
+def test_focus_options_off_leave_the_reference_draws_unchanged():
+    a = dataset.generate(VOCAB, 3000, seed=4, options=RAW)
+    b = dataset.generate(VOCAB, 3000, seed=4, options=GeneratorOptions(
+        boundary_prob=0.0, full_extent_prob=0.0, boundary_width=0.3, balance=False))  # fmt: skip
+    for field in ("w", "h", "cx", "cy", "conf", "mission_out"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))

@@ -119,6 +119,23 @@ def test_rule_planner_splits_a_long_task_and_advances_on_success() -> None:
     assert planner.report(True) is None
 
 
+@pytest.mark.parametrize(
+    "task",
+    [
+        "the goal is the chair, travel at 0.5 m/s",
+        "could you go to the chair at 0.5 m/s?",
+        "with a speed of 0.5 m/s, walk to the chair",
+        "your target is the chair. speed 0.5 m/s",
+    ],
+)
+def test_rule_planner_keeps_a_phrasing_that_states_its_speed(task: str) -> None:
+    # Held-out templates start with words that are no verb: kept word for word, so
+    # the L2MM reads the user's phrasing, not the planner's rewrite of it.
+    (goal,) = RulePlanner(VOCAB).make_plan(task)
+    assert goal.instruction == task
+    assert (goal.class_name, goal.speed) == ("chair", 0.5)
+
+
 def test_rule_planner_stops_on_a_failed_subgoal() -> None:
     planner = RulePlanner(VOCAB)
     planner.start(LONG_TASK)

@@ -31,7 +31,10 @@ class LanguageDataConfig:
         val_fraction: the share held back for validation (paper: 4:1 → 0.2).
         heldout_samples: samples of the held-out-phrasing test set (eval).
         heldout_seed: its seed (distinct from ``seed``, so no sample is shared).
-        generator: how samples are drawn.
+        generator: how samples are drawn: the reference's draws plus boxes near
+            each class's thresholds and boxes filling the image (see
+            lovon_jax.dataset: without them a small L2MM never learns the
+            person's h >= 0.95 and misreads 1.00).
     """
 
     num_samples: int = 1_000_000
@@ -39,7 +42,7 @@ class LanguageDataConfig:
     val_fraction: float = 0.2
     heldout_samples: int = 20_000
     heldout_seed: int = 1_000_003
-    generator: GeneratorOptions = GeneratorOptions()
+    generator: GeneratorOptions = GeneratorOptions(boundary_prob=0.25, full_extent_prob=0.05)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -117,9 +117,11 @@ def make_subgoal(
 ) -> SubGoal:
     """A sub-goal from one sub-task's text, in the form the models were trained on.
 
-    A text that names a speed is kept as it is; one without gets ``at S m/s`` (the
-    ``speed`` given, else DEFAULT_SPEED); one that does not start with one of
-    ``verbs`` ("the backpack", "follow them") becomes ``go to the OBJECT at S m/s``.
+    A text that names a speed is a whole phrasing and is kept as it is ("the goal
+    is the puppy, travel at 0.5 m/s", a held-out template, stays so); one without
+    gets ``at S m/s`` (the ``speed`` given, else DEFAULT_SPEED), and if it does not
+    start with one of ``verbs`` ("the backpack", "and the cup") it becomes ``go to
+    the OBJECT at S m/s``.
 
     Raises:
         PlanError: The text names no known object, or a bad speed.
@@ -135,7 +137,7 @@ def make_subgoal(
     value = stated if stated is not None else (speed if speed is not None else DEFAULT_SPEED)
     instruction = normalise(text).strip(" ,.;")
     first = instruction.split(" ", 1)[0]
-    if verbs and first not in verbs:
+    if stated is None and verbs and first not in verbs:
         instruction = f"go to the {phrase} at {value:.2f} m/s"
     elif stated is None:
         instruction = f"{instruction} at {value:.2f} m/s"

@@ -4,8 +4,9 @@
 ``go to the chair at 0.5 m/s`` · ``find the person at 0.50 m/s`` ·
 ``go to the backpack at 0.50 m/s``. A piece that names no object ("then walk
 over", "and follow them") belongs to the piece before it; a piece without a
-speed takes the last speed named before it; a piece that starts with no verb of
-the training templates is rewritten as ``go to the OBJECT at S m/s``. The plan
+speed takes the last speed named before it and, when it starts with no verb of
+the training templates, is rewritten as ``go to the OBJECT at S m/s``; a piece
+that states its speed is kept word for word (held-out phrasings included). The plan
 advances on success; a failed sub-goal ends the task (later sub-goals usually
 depend on earlier ones: "then" means after).
 """
