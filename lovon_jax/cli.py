@@ -274,7 +274,13 @@ def cmd_calibrate_blur(args) -> int:
 def cmd_export(args) -> int:
     from lovon_jax.export import export_run
 
-    print(json.dumps(export_run(args.run, args.out, args.robot, args.policy), indent=1))
+    try:
+        summary = export_run(args.run, args.out, args.robot, args.policy, args.onnx)
+    except ImportError as err:
+        if not args.onnx:
+            raise
+        raise UsageError(str(err)) from err  # --onnx without the onnx extra
+    print(json.dumps(summary, indent=1))
     return 0
 
 
@@ -419,6 +425,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="BUNDLE")
     p.add_argument("--robot", help="the robot (picks its shipped policy and spec)")
     p.add_argument("--policy", metavar="DIR", help="bundle this locomotion policy directory")
+    p.add_argument("--onnx", action="store_true",
+                   help="also write the models as ONNX (needs: pip install 'lovon-jax[onnx]')")  # fmt: skip
     p.set_defaults(handler=cmd_export)
 
     p = commands.add_parser("run", help="run a task: frames in, velocity commands out")

@@ -5,9 +5,10 @@ RUN is a language stage directory or a pipeline RUN_DIR holding ``language/``,
 pretrained one). The locomotion policy comes from the pipeline's
 ``locomotion/policy/``, else from the policy shipped with the robot
 (``robots/<robot>/policy/``); without either the bundle has no policy, and only
-the ``sim`` back-end needs one. The bundle format is
-:mod:`lovon_jax.runtime.bundle`; the export is loaded back and checked before
-this returns.
+the ``sim`` back-end needs one. With ``--onnx`` the bundle also holds the models
+as ONNX (:mod:`lovon_jax.onnx_export`, extra ``onnx``). The bundle format is
+:mod:`lovon_jax.runtime.bundle`; the export is loaded back and checked (the ONNX
+models in ONNX Runtime too) before this returns.
 
 Reading a run needs the trainer's checkpoint code, so this module imports
 ``lovon_jax.train`` inside its functions (the runtime never imports this module).
@@ -113,11 +114,26 @@ def _to_numpy(tree: Any) -> Any:
     return np.asarray(tree, np.float32)
 
 
+def _onnx_models(models: Any, l2mm: Any, ioe: Any, policy: Path | None) -> dict[str, bytes]:
+    """The bundle's ONNX models (:data:`lovon_jax.runtime.bundle.ONNX_FILES` keys)."""
+    from lovon_jax import onnx_export
+
+    out = {
+        "l2mm": onnx_export.l2mm_onnx(models.l2mm, l2mm),
+        "ioe": onnx_export.ioe_onnx(models.ioe, ioe),
+    }
+    if policy is not None:
+        loaded = locomotion_policy.load_policy(policy)
+        out["locomotion_policy"] = onnx_export.policy_onnx(loaded)
+    return out
+
+
 def export_run(
     run: str | Path,
     out: str | Path,
     robot: str | None = None,
     policy: str | Path | None = None,
+    onnx: bool = False,
 ) -> dict[str, Any]:
     """Exports a run to a bundle and loads it back.
 
@@ -126,14 +142,16 @@ def export_run(
         out: The bundle directory.
         robot: The robot (``--robot``): picks the shipped policy and the spec.
         policy: A locomotion policy directory to bundle instead (``--policy``).
+        onnx: Also write the models as ONNX (``--onnx``, :mod:`lovon_jax.onnx_export`).
 
     Returns:
         A summary: the bundle's path, its manifest's source and robot, the
-        parameter counts and whether a policy is included.
+        parameter counts, whether a policy is included and the ONNX files written.
 
     Raises:
         FileNotFoundError: No finished language stage in ``run``.
         ValueError: An unknown robot, a policy for another robot.
+        ImportError: ``onnx`` without the ``onnx`` extra installed.
     """
     from lovon_jax import robots
     from lovon_jax.train.pretrain import load_language_run
@@ -157,6 +175,8 @@ def export_run(
         EncoderShape.from_config(dataclasses.asdict(c))
         for c in (language.config.l2mm, language.config.ioe)
     ]
+    l2mm, ioe = _to_numpy(l2mm), _to_numpy(language.params["ioe"])
+    onnx_models = _onnx_models(language.models, l2mm, ioe, parts.policy) if onnx else None
     source = {
         "language": str(parts.language.resolve()),
         "l2mm": str((parts.navigation or parts.language).resolve()),
@@ -164,8 +184,8 @@ def export_run(
     }
     bundle_lib.write_bundle(
         out,
-        l2mm_params=_to_numpy(l2mm),
-        ioe_params=_to_numpy(language.params["ioe"]),
+        l2mm_params=l2mm,
+        ioe_params=ioe,
         l2mm_shape=shapes[0],
         ioe_shape=shapes[1],
         tokenizer=language.tokenizer,
@@ -176,8 +196,15 @@ def export_run(
         source=source,
         lovon_jax_version=lovon_jax.__version__,
         created_utc=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        onnx=onnx_models,
     )
     loaded = bundle_lib.load_bundle(out)
+    if onnx:
+        from lovon_jax.runtime import onnx_models
+
+        onnx_models.language_runtime(loaded)  # the sessions load
+        if loaded.policy is not None:
+            onnx_models.load_policy(loaded)
     count = lambda tree: sum(a.size for a in bundle_lib.flatten_params(tree).values())
     return {
         "bundle": str(Path(out)),
@@ -187,5 +214,6 @@ def export_run(
         "ioe_params": int(count(loaded.ioe_params)),
         "locomotion_policy": loaded.policy is not None,
         "classes": len(loaded.classes),
+        "onnx": sorted(loaded.manifest.get("onnx", {}).values()),
         "source": source,
     }

@@ -103,7 +103,9 @@ def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
     this CPU, and of the whole ``lovon run`` loop on the sim back-end.
 
     Parameters are random (the latency does not depend on their values) at the
-    ``reference`` and ``base`` sizes; one BLAS thread, as on the robot.
+    ``reference`` and ``base`` sizes; one BLAS thread, as on the robot. With the
+    ``onnx`` extra installed, the same L2MM step with the models in ONNX Runtime (one
+    intra-op thread) too: ``l2mm_<size>_onnx_median_ms`` and ``_p99_ms``.
     """
     import dataclasses
 
@@ -133,6 +135,7 @@ def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
         step = runtime.measure_latency(language, repeats)
         results[f"l2mm_{size}_median_ms"] = round(step["median_ms"], 3)
         results[f"l2mm_{size}_p99_ms"] = round(step["p99_ms"], 3)
+        results.update(_bench_onnx_step(models, params, shapes, tokenizer, vocab, size, repeats))
     times = []
     for i in range(200):  # the IOE runs once per sub-goal; each call a new instruction
         started = time.perf_counter()
@@ -142,6 +145,29 @@ def bench_runtime(overrides: list[str], repeats: int = 2000) -> dict:
     results["ioe_p99_ms"] = round(float(np.quantile(times, 0.99)), 3)
     results.update(_bench_policy_and_loop(params, shapes, tokenizer, vocab))
     return results
+
+
+def _bench_onnx_step(models, params, shapes, tokenizer, vocab, size: str, repeats: int) -> dict:
+    """The L2MM step of :func:`bench_runtime` with both models in ONNX Runtime, or
+    why it was not measured (no ``onnx`` extra)."""
+    import importlib.util
+
+    if not all(importlib.util.find_spec(m) for m in ("jax2onnx", "onnxruntime")):
+        return {f"l2mm_{size}_onnx": "not measured: pip install 'lovon-jax[onnx]'"}
+    from lovon_jax import onnx_export, runtime
+    from lovon_jax.runtime import onnx_models
+
+    def encoder(convert, model, model_params, shape):
+        session = onnx_models.make_session(convert(model, model_params))
+        return onnx_models.OnnxEncoder(session, tokenizer.vocab_size, shape.max_len)
+
+    forwards = (encoder(onnx_export.l2mm_onnx, models.l2mm, params[0], shapes[0]),
+                encoder(onnx_export.ioe_onnx, models.ioe, params[1], shapes[1]))  # fmt: skip
+    language = runtime.LanguageRuntime(tokenizer, vocab.class_names, params[0], shapes[0], params[1],
+                                       shapes[1], forwards=forwards)  # fmt: skip
+    step = runtime.measure_latency(language, repeats)
+    return {f"l2mm_{size}_onnx_median_ms": round(step["median_ms"], 3),
+            f"l2mm_{size}_onnx_p99_ms": round(step["p99_ms"], 3)}  # fmt: skip
 
 
 def _bench_policy_and_loop(params, shapes, tokenizer, vocab, steps: int = 200) -> dict:

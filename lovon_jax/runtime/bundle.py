@@ -17,6 +17,9 @@ A bundle is a directory (``lovon export RUN --out BUNDLE`` writes it)::
     robot.json               the robot spec (command ranges, camera, ...), or absent
     locomotion/policy.*      the locomotion policy (lovon_jax.runtime.locomotion_policy's
                              format), or absent
+    l2mm.onnx, ioe.onnx,     with ``lovon export --onnx`` only: the same models as ONNX
+    locomotion/policy.onnx   (lovon_jax.onnx_export), named in the manifest's "onnx"
+                             entry {"l2mm", "ioe", "locomotion_policy": path}
 
 Never pickle: tensors are safetensors, everything else JSON. :func:`load_bundle`
 checks the format and version, that every file the manifest lists exists and
@@ -55,6 +58,12 @@ CONFIG_FILE = "config.json"
 ROBOT_FILE = "robot.json"
 POLICY_DIR = "locomotion"
 REQUIRED_FILES = (L2MM_FILE, IOE_FILE, TOKENIZER_FILE, CLASSES_FILE, VOCAB_FILE, CONFIG_FILE)
+ONNX_FILES = {
+    "l2mm": "l2mm.onnx",
+    "ioe": "ioe.onnx",
+    "locomotion_policy": f"{POLICY_DIR}/policy.onnx",
+}
+"""Where each optional ONNX model goes in a bundle (:mod:`lovon_jax.runtime.onnx_models`)."""
 
 
 class BundleError(ValueError):
@@ -162,6 +171,7 @@ def write_bundle(
     source: Mapping[str, Any] | None = None,
     lovon_jax_version: str = "unknown",
     created_utc: str = "",
+    onnx: Mapping[str, bytes] | None = None,
 ) -> Path:
     """Writes a bundle directory (the manifest last, so a cut export never loads).
 
@@ -177,6 +187,8 @@ def write_bundle(
         source: Where each part came from (paths), for the manifest.
         lovon_jax_version: The exporting package's version.
         created_utc: An ISO timestamp.
+        onnx: Serialized ONNX models by :data:`ONNX_FILES` key (``locomotion_policy``
+            only with ``policy_dir``), or None.
 
     Returns:
         The bundle directory.
@@ -186,6 +198,8 @@ def write_bundle(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / MANIFEST).unlink(missing_ok=True)
+    for name in ONNX_FILES.values():  # an older bundle's, of other weights
+        (out / name).unlink(missing_ok=True)
     save_file(flatten_params(l2mm_params), str(out / L2MM_FILE))
     save_file(flatten_params(ioe_params), str(out / IOE_FILE))
     _write_json(out / TOKENIZER_FILE, {"tokens": list(tokenizer.tokens)})
@@ -211,6 +225,10 @@ def write_bundle(
             (target / name).write_bytes((Path(policy_dir) / name).read_bytes())
             files.append(f"{POLICY_DIR}/{name}")
         robot = robot or policy.robot
+    onnx_files = {role: ONNX_FILES[role] for role in onnx or {}}
+    for role, name in onnx_files.items():
+        (out / name).write_bytes(onnx[role])
+        files.append(name)
     manifest = {
         "format": FORMAT,
         "version": VERSION,
@@ -221,6 +239,8 @@ def write_bundle(
         "models": models,
         "files": {name: sha256_file(out / name) for name in files},
     }
+    if onnx_files:
+        manifest["onnx"] = onnx_files
     tmp = out / (MANIFEST + ".tmp")
     _write_json(tmp, manifest)
     tmp.replace(out / MANIFEST)

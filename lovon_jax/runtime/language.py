@@ -17,13 +17,18 @@ What it caches, and why it is exact:
   function of that tuple (:class:`lovon_jax.runtime.numpy_models.EncoderRunner`).
   Nothing after the first block's projections is cached: attention is
   bidirectional, so from then on every token depends on the detection tokens.
+
+Another engine can run both forward passes instead of the NumPy models
+(``forwards``: ONNX Runtime's, :func:`lovon_jax.runtime.onnx_models.language_runtime`);
+the instruction ids and the last step stay cached; the per-token memo is the
+NumPy runner's own.
 """
 
 from __future__ import annotations
 
 import functools
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -54,6 +59,10 @@ _STEP_FIELDS = (
     "search",
 )
 """The arguments of :meth:`LanguageRuntime.step`, in order."""
+
+Forward = Callable[[np.ndarray], np.ndarray]
+"""A model's forward pass: token ids [B, L] int32 -> its heads side by side [B, K]
+float32 (the L2MM's in ``L2MM_HEADS`` order), as :class:`EncoderRunner` computes."""
 
 # Distinct instruction texts whose ids are kept (a task has a few sub-goals).
 _TOKENIZE_CACHE_SIZE = 64
@@ -96,6 +105,7 @@ class LanguageRuntime:
         l2mm_shape: EncoderShape,
         ioe_params: Params,
         ioe_shape: EncoderShape,
+        forwards: tuple[Forward, Forward] | None = None,
     ):
         """Reads both models' params (float32 copies; the inputs are not kept).
 
@@ -106,6 +116,8 @@ class LanguageRuntime:
             l2mm_shape: Its encoder's size.
             ioe_params: The IOE's ``"params"`` collection.
             ioe_shape: Its encoder's size.
+            forwards: The L2MM's and the IOE's :data:`Forward` to run instead of the
+                NumPy models (which are still built: they check the params).
 
         Raises:
             ValueError: The params do not fit the shapes, the tokenizer or the classes.
@@ -125,6 +137,7 @@ class LanguageRuntime:
                     f"the {name}'s token embedding has {runner.enc.vocab_size} rows, "
                     f"the tokenizer {tokenizer.vocab_size} tokens"
                 )
+        self._l2mm_forward, self._ioe_forward = forwards or (self._l2mm, self._ioe)
         self._tokenize = functools.lru_cache(maxsize=_TOKENIZE_CACHE_SIZE)(
             self._tokenize_text
         )
@@ -167,7 +180,7 @@ class LanguageRuntime:
         ioe_ids = text.encode_ioe(
             ids[None], np.array([length], np.int32), self.ioe_shape.max_len, np
         )
-        return softmax(self._ioe(ioe_ids))[0]
+        return softmax(self._ioe_forward(ioe_ids))[0]
 
     def extract_object(self, instruction: str) -> tuple[int, float]:
         """Which class an instruction names, by the IOE.
@@ -258,7 +271,7 @@ class LanguageRuntime:
         args = tuple(np.asarray(a)[None] if unbatched else np.asarray(a) for a in given)
         key = tuple((a.dtype.str, a.shape, a.tobytes()) for a in args)
         if key != self._last_inputs:
-            out = split_l2mm(self._l2mm(self.l2mm_ids(*args)))
+            out = split_l2mm(self._l2mm_forward(self.l2mm_ids(*args)))
             mission_probs, search_probs = (
                 softmax(out.mission_logits),
                 softmax(out.search_logits),
