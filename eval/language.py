@@ -4,7 +4,10 @@ The test set is generated fresh from the held-out templates (never trained on)
 with the preset's held-out seed. Reported: mission- and search-state accuracy,
 motion MSE per component, IOE accuracy, and the paper's speed-tracking figures
 (its Table 2): 1000 running-state inputs at 0.40 m/s with varied detections,
-σ_v = std of the predicted vx, ε_v = mean |vx − 0.40|. Float32 throughout.
+σ_v = std of the predicted vx, ε_v = mean |vx − 0.40|; and the mission-state accuracy
+on boxes at each class's success thresholds (within 0.1 of them, a tenth filling the
+image), overall and for the worst classes: the held-out set's uniform boxes hardly
+test a narrow threshold such as the person's h >= 0.95. Float32 throughout.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from lovon_jax.train.pretrain import LanguageRun, load_language_run
 
 TRACKING_SPEED_C = 40  # 0.40 m/s, the paper's Table 2
 TRACKING_SAMPLES = 1000
+BOUNDARY_SAMPLES = 10_000
+WORST_CLASSES = 5
 
 
 def heldout_samples(run: LanguageRun) -> TokenizedSamples:
@@ -29,6 +34,31 @@ def heldout_samples(run: LanguageRun) -> TokenizedSamples:
     columns = dataset.generate(run.vocab, data.heldout_samples, data.heldout_seed,
                                "heldout", data.generator)  # fmt: skip
     return from_columns(columns, run.vocab, run.tokenizer)
+
+
+def boundary_samples(run: LanguageRun, seed: int) -> TokenizedSamples:
+    """Held-out phrasing with every box near its class's thresholds (raw draws)."""
+    options = dataclasses.replace(run.config.data.generator, boundary_prob=1.0,
+                                  full_extent_prob=0.1, balance=False)  # fmt: skip
+    columns = dataset.generate(run.vocab, BOUNDARY_SAMPLES, seed, "heldout", options)
+    return from_columns(columns, run.vocab, run.tokenizer)
+
+
+def boundary_metrics(outputs: dict, samples: TokenizedSamples, vocab) -> dict:
+    """Mission-state accuracy on boundary boxes: overall, on success labels, by class."""
+    ok = outputs["mission_probs"].argmax(-1) == samples.mission_out
+    success = samples.mission_out == rules.MISSION_STATES.index("success")
+    by_class = sorted(
+        (float(ok[samples.target_class == c].mean()), int((samples.target_class == c).sum()), cls.name)
+        for c, cls in enumerate(vocab.classes) if (samples.target_class == c).any()
+    )  # fmt: skip
+    return {
+        "samples": len(samples),
+        "mission_state_accuracy": float(ok.mean()),
+        "success_recall": float(ok[success].mean()),
+        "worst_classes": [{"class": name, "samples": n, "mission_state_accuracy": acc}
+                          for acc, n, name in by_class[:WORST_CLASSES]],
+    }  # fmt: skip
 
 
 def tracking_samples(run: LanguageRun, seed: int) -> TokenizedSamples:
@@ -97,7 +127,7 @@ def tracking_metrics(outputs: dict) -> dict:
 
 
 def markdown_report(results: dict) -> str:
-    h, t = results["heldout"], results["tracking"]
+    h, t, b = results["heldout"], results["tracking"], results["boundary"]
     rows = [
         ("mission-state accuracy", f"{h['mission_state_accuracy']:.4%}"),
         ("search-state accuracy", f"{h['search_state_accuracy']:.4%}"),
@@ -124,6 +154,15 @@ def markdown_report(results: dict) -> str:
         "| --- | --- | --- | --- |",
         *[f"| {r['rule']} | {r['samples']} | {r['mission_state_accuracy']:.2%} | "
           f"{r['search_state_accuracy']:.2%} |" for r in results["by_rule"]],
+        "",
+        f"Mission state on {b['samples']} boxes at the class thresholds (held-out phrasing): "
+        f"{b['mission_state_accuracy']:.2%}, success recall {b['success_recall']:.2%}; "
+        "worst classes:",
+        "",
+        "| class | samples | mission state |",
+        "| --- | --- | --- |",
+        *[f"| {w['class']} | {w['samples']} | {w['mission_state_accuracy']:.2%} |"
+          for w in b["worst_classes"]],
     ]  # fmt: skip
     return "\n".join(lines) + "\n"
 
@@ -141,13 +180,16 @@ def evaluate_language(run_path: str | Path, out: str | Path | None = None,
     predict = make_predict(run.models)
     heldout = heldout_samples(run)
     tracking = tracking_samples(run, run.config.data.heldout_seed + 1)
+    boundary = boundary_samples(run, run.config.data.heldout_seed + 2)
     outputs = predict_arrays(predict, run.params, heldout.arrays(), batch_size)
+    boundary_outputs = predict_arrays(predict, run.params, boundary.arrays(), batch_size)
     results = {
         "run": str(run.path),
         "heldout_seed": run.config.data.heldout_seed,
         "heldout": language_metrics(outputs, heldout),
         "by_rule": accuracy_by_rule(outputs, heldout, run.vocab),
         "tracking": tracking_metrics(predict_arrays(predict, run.params, tracking.arrays(), batch_size)),
+        "boundary": boundary_metrics(boundary_outputs, boundary, run.vocab),
     }  # fmt: skip
     out = Path(out) if out is not None else run.path / "report"
     out.mkdir(parents=True, exist_ok=True)

@@ -88,6 +88,10 @@ def test_eval_language_writes_json_and_markdown(capsys, language_run: Path, tmp_
                                        "motion_mse_wz"}  # fmt: skip
     assert results["tracking"]["samples"] == 1000 and results["tracking"]["sigma_v"] >= 0
     assert sum(r["samples"] for r in results["by_rule"]) == results["heldout"]["samples"]
+    boundary = results["boundary"]
+    worst = [w["mission_state_accuracy"] for w in boundary["worst_classes"]]
+    assert boundary["samples"] == 10_000 and len(worst) == 5 and worst == sorted(worst)
+    assert worst[0] <= boundary["mission_state_accuracy"] <= 1.0
     assert (tmp_path / "language_eval.md").read_text().startswith("# Language stage")
 
 

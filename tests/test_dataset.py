@@ -675,3 +675,16 @@ def test_focus_options_off_leave_the_reference_draws_unchanged():
         boundary_prob=0.0, full_extent_prob=0.0, boundary_width=0.3, balance=False))  # fmt: skip
     for field in ("w", "h", "cx", "cy", "conf", "mission_out"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+def test_boundary_boxes_sit_at_the_thresholds():
+    # What `lovon eval language` tests the thresholds on (eval/language.py).
+    options = GeneratorOptions(boundary_prob=1.0, full_extent_prob=0.1, balance=False)
+    columns = dataset.generate(VOCAB, 3000, seed=3, split="heldout", options=options)
+    arrays = dataset.VocabArrays(VOCAB)
+    target = arrays.phrase_class[columns.phrase_1]
+    detected = columns.detected_class >= 0
+    for size, thresholds in (("w", arrays.w_threshold_c), ("h", arrays.h_threshold_c)):
+        values = getattr(columns, size)[detected]
+        near = np.abs(values - thresholds[target][detected]) <= 10
+        assert (near | (values == 100)).all(), size
