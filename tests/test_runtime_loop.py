@@ -27,14 +27,12 @@ import pytest
 
 from lovon_jax import robots
 from lovon_jax.cli import main
-from lovon_jax.export import export_run
 from lovon_jax.perception import detectors
 from lovon_jax.planner import RulePlanner
 from lovon_jax.runtime import bundle as bundle_lib
 from lovon_jax.runtime.backends import FrameSource, LogBackend
 from lovon_jax.runtime.loop import LoopConfig, TaskLoop
 from lovon_jax.runtime.watchdog import CommandLimiter, Watchdog, WatchdogConfig
-from runtime_helpers import write_policy
 
 SPEC = robots.load_spec("go2")
 TASK = "go to the chair at 0.5 m/s, then find the person"
@@ -42,10 +40,15 @@ SUMMARY_KEYS = {"task", "robot", "backend", "success", "steps", "subgoals"}
 SUBGOAL_KEYS = {"instruction", "object", "success", "steps", "time_s"}
 
 
+SHIPPED_GO2 = Path(__file__).resolve().parent.parent / "bundles" / "go2-cpu"
+
+
 @pytest.fixture(scope="module")
-def bundle(language_run, tmp_path_factory) -> Path:
+def bundle(tmp_path_factory) -> Path:
+    """A copy of the shipped Go2 bundle: a trained L2MM, whose run through the video is
+    LOVON's (a few seconds of the test preset's training would act at random)."""
     root = tmp_path_factory.mktemp("loop")
-    export_run(language_run, root / "bundle", robot="go2", policy=write_policy(root / "policy"))
+    shutil.copytree(SHIPPED_GO2, root / "bundle")
     return root / "bundle"
 
 
@@ -95,7 +98,10 @@ def test_video_through_the_log_backend_then_the_camera_stalls(bundle, video) -> 
     assert held.size and np.all(held == 0)
     assert summary["hold_steps"] >= 5
     assert _within_limits([c[1:] for c in backend.commands])
-    assert loop.last_perceived.raw.cls == loop.target  # the chair was seen in the pixels
+    # The chair was reached in the pixels: its box meets the chair's thresholds (w 0.40,
+    # h 0.80) from frame 29 on, and the person of the second sub-goal is never in view.
+    chair, person = summary["subgoals"]
+    assert chair["success"] and chair["steps"] >= 29 and not person["success"]
     assert backend.commands[-1][1:] == (0.0, 0.0, 0.0)
 
 
