@@ -47,7 +47,7 @@ def boundary_samples(run: LanguageRun, seed: int) -> TokenizedSamples:
 def boundary_metrics(outputs: dict, samples: TokenizedSamples, vocab) -> dict:
     """Mission-state accuracy on boundary boxes: overall, on success labels, by class."""
     ok = outputs["mission_probs"].argmax(-1) == samples.mission_out
-    success = samples.mission_out == rules.MISSION_STATES.index("success")
+    success = samples.mission_out == rules.SUCCESS
     by_class = sorted(
         (float(ok[samples.target_class == c].mean()), int((samples.target_class == c).sum()), cls.name)
         for c, cls in enumerate(vocab.classes) if (samples.target_class == c).any()
@@ -155,9 +155,9 @@ def markdown_report(results: dict) -> str:
         *[f"| {r['rule']} | {r['samples']} | {r['mission_state_accuracy']:.2%} | "
           f"{r['search_state_accuracy']:.2%} |" for r in results["by_rule"]],
         "",
-        f"Mission state on {b['samples']} boxes at the class thresholds (held-out phrasing): "
-        f"{b['mission_state_accuracy']:.2%}, success recall {b['success_recall']:.2%}; "
-        "worst classes:",
+        (f"Mission state on {b['samples']} boxes at the class thresholds (held-out phrasing): "
+         f"{b['mission_state_accuracy']:.2%}, success recall {b['success_recall']:.2%}; "
+         "worst classes:"),
         "",
         "| class | samples | mission state |",
         "| --- | --- | --- |",
