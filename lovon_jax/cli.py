@@ -446,7 +446,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--planner-url", help="OpenAI-compatible API root (else LOVON_PLANNER_URL)")
     p.add_argument("--planner-model", help="else LOVON_PLANNER_MODEL")
     p.add_argument("--planner-key", help="else LOVON_PLANNER_KEY or OPENAI_API_KEY")
-    p.add_argument("--blur-threshold", type=float, default=150.0, help="T_blur (default 150)")
+    p.add_argument("--blur-threshold", type=float, default=None,
+                   help="T_blur (default 150, the paper's; 0 on the sim, whose renders never blur)")  # fmt: skip
     p.add_argument("--control-dt", type=float, default=0.1, help="s per loop step (default 0.1)")
     p.add_argument("--ros-topic", default="cmd_vel")
     p.add_argument("--network-interface", help="the unitree back-end's network interface")

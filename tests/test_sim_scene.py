@@ -21,7 +21,10 @@ from runtime_helpers import write_policy
 
 from lovon_jax.cli import main
 from lovon_jax.export import export_run
-from lovon_jax.runtime.session import parse_scene
+from lovon_jax.runtime.backends import sim
+from lovon_jax.runtime.session import RunOptions, blur_threshold, parse_scene
+
+REPO = Path(__file__).resolve().parents[1]
 
 SEED = 1  # go2, heldout, multigoal: a studio (walls, furniture) drawn in well under a second
 
@@ -36,6 +39,7 @@ from lovon_jax.envs import scenes
 from lovon_jax.runtime.backends import sim
 from lovon_jax.runtime.locomotion_policy import load_policy
 from lovon_jax.vocab import load_vocabulary
+from lovon_jax import robots
 
 vocab = load_vocabulary()
 tokenizer = text.Tokenizer.from_vocabulary(vocab)
@@ -58,6 +62,24 @@ slab_id = probe.robot.model.geom(f"{sim.OBSTACLE_PREFIX}0").id
 feet = {probe.robot.model.geom(g).id for g in probe.robot.spec.all_foot_geoms}
 touching = {int(c.geom1) if int(c.geom2) == slab_id else int(c.geom2)
             for c in probe.robot.data.contact[: probe.robot.data.ncon] if slab_id in (int(c.geom1), int(c.geom2))}
+# the shipped Go2 walks into a suitcase 0.9 m ahead (an edge towards it): its camera must
+# stay outside the box, and the colour detector must see the box fill the success region
+from lovon_jax.perception.detectors import ColorDetector
+suitcase = vocab.class_names.index("suitcase")
+ahead = sim.SimScene((sim.SceneObject("suitcase", suitcase, (0.9, 0.0), sim.object_size("suitcase"), 0.785),))
+walker = sim.SimBackend("go2", load_policy(SHIPPED), ahead)
+box = walker.robot.model.geom(f"{sim.OBJECT_PREFIX}0")
+cam = walker.robot.model.camera(str(walker.robot.spec.camera["name"])).id
+walker.send(np.array([0.5, 0.0, 0.0]))
+camera_inside, fallen = False, False
+for _ in range(40):  # 4 s: the robot reaches the box after about 1.2 s
+    walker.wait(0.1)
+    local = walker.robot.data.geom_xmat[box.id].reshape(3, 3).T @ (
+        walker.robot.data.cam_xpos[cam] - walker.robot.data.geom_xpos[box.id])
+    camera_inside |= bool(np.all(np.abs(local) < box.size))
+    fallen |= walker.fallen
+seen = ColorDetector(len(vocab.class_names)).detect(walker.read(), suitcase)
+bare = mujoco.MjModel.from_xml_path(str(robots.model_path("go2")))
 print(json.dumps({
     "jax_free": sorted({m.split(".")[0] for m in sys.modules} & {"jax", "jaxlib", "flax", "optax", "orbax"}),
     "same_seed": scenes.scene_digest(arrays) == scenes.scene_digest(again),
@@ -74,16 +96,25 @@ print(json.dumps({
     "feet_on_slab": bool(touching) and touching <= feet,
     "task": scene.task, "instructions": list(info.instructions),
     "frame": list(backend.read().shape),
+    "blocks": arrays.object_blocks[: len(info.object_names)].tolist(),
+    "guard": [int(model.geom_contype[model.geom(sim.CAMERA_GUARD).id]),
+              int(model.geom_conaffinity[model.geom(sim.CAMERA_GUARD).id])],
+    "robot_geoms_kept": all(model.geom(i).name == bare.geom(i).name for i in range(bare.ngeom)),
+    "near_plane_m": float(model.vis.map.znear * model.stat.extent),
+    "walk": {"camera_inside": camera_inside, "fallen": fallen, "base_x": float(walker.robot.data.qpos[0]),
+             "cls": int(seen.cls), "w": float(seen.w), "h": float(seen.h)},
 }))
 backend.close()
 probe.close()
+walker.close()
 """
 
 
 @pytest.fixture(scope="module")
 def fresh(tmp_path_factory) -> dict:
     policy = write_policy(tmp_path_factory.mktemp("scene") / "policy")
-    code = FRESH.replace("SEED", str(SEED)).replace("POLICY", repr(str(policy)))
+    code = (FRESH.replace("SEED", str(SEED)).replace("POLICY", repr(str(policy)))
+            .replace("SHIPPED", repr(str(REPO / "robots" / "go2" / "policy"))))  # fmt: skip
     result = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -98,14 +129,36 @@ def test_the_sim_model_holds_the_generators_objects_walls_and_start(fresh) -> No
     assert len(fresh["objects"]) == len(fresh["names"]) >= 3
     for obj, name, cls, pos, size in zip(fresh["objects"], fresh["names"], fresh["classes"],
                                          fresh["object_pos"], fresh["object_size"]):  # fmt: skip
-        assert obj["name"] == name == cls and obj["contype"] == 0  # objects are visual only
+        assert obj["name"] == name == cls
         assert obj["pos"] == pytest.approx(pos, abs=1e-5)  # on the floor or on a table top
         assert obj["size"] == pytest.approx(size, abs=1e-5)
     assert len(fresh["obstacles"]) == fresh["n_obstacles"] >= 5  # 4 walls, a partition, furniture
     for got, want in zip(fresh["obstacles"], fresh["obstacle_pos"]):
-        assert got["pos"] == pytest.approx(want, abs=1e-5) and got["contype"] == 1
+        assert got["pos"] == pytest.approx(want, abs=1e-5) and got["contype"] == sim.SOLID_CONTYPE
     assert fresh["base"] == pytest.approx(fresh["start"], abs=1e-5)
     assert fresh["feet_on_slab"]
+
+
+def test_floor_objects_are_solid_and_the_camera_cannot_enter_them(fresh) -> None:
+    """The Go2's camera sits 14 cm ahead of its trunk's collision box: without solid
+    objects, a camera guard and a near plane of 1 cm (MuJoCo's default scales with the
+    scene, 18 cm here), it walked into its target and lost it just short of success."""
+    for obj, blocks in zip(fresh["objects"], fresh["blocks"]):
+        assert obj["contype"] == (sim.SOLID_CONTYPE if blocks else 0)  # table tops collide with nothing
+    assert any(fresh["blocks"]) and not all(fresh["blocks"])
+    assert fresh["guard"] == [0, sim.GUARD_CONAFFINITY] and fresh["robot_geoms_kept"]
+    assert fresh["near_plane_m"] == pytest.approx(sim.NEAR_PLANE_M)
+    walk = fresh["walk"]
+    assert not walk["camera_inside"] and not walk["fallen"]
+    assert 0.2 < walk["base_x"] < 0.9  # it walked up to the box and stopped there
+    thresholds = (0.30, 0.40)  # the suitcase's success thresholds (w, h)
+    assert walk["cls"] >= 0 and walk["w"] >= thresholds[0] and walk["h"] >= thresholds[1]
+
+
+def test_the_blur_gate_is_off_on_the_sims_renders_unless_asked_for() -> None:
+    assert blur_threshold(RunOptions("b", "sim")) == 0.0  # renders never blur
+    assert blur_threshold(RunOptions("b", "sim", blur_threshold=150.0)) == 150.0
+    assert blur_threshold(RunOptions("b", "unitree")) == 150.0  # the paper's, for a real camera
 
 
 def test_the_same_seed_gives_the_same_scene(fresh) -> None:

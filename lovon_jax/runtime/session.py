@@ -32,6 +32,10 @@ DETECTORS = ("color", "projection", "yolo")
 PLANNERS = ("rule", "chat")
 SCENE_SPLITS = ("heldout", "train")
 SCENE_SCENARIO = "multigoal"  # 2 to 3 sub-goals, each feasible from where the last was reached
+# T_blur on the sim's own camera: MuJoCo renders have no motion blur, and its flat-shaded
+# boxes have a low Laplacian variance (60-400 on a generated scene's frames, under 50 with
+# a target's face filling the view), so the paper's 150 would hold stale detections.
+SIM_BLUR_THRESHOLD = 0.0
 
 # (robot, split, scenario, seed, index, vocab, tokenizer) -> (Scene arrays, SceneInfo),
 # i.e. envs.scenes.generate_scene.
@@ -58,7 +62,8 @@ class RunOptions:
         planner: rule (default) or chat.
         planner_url, planner_model, planner_key: The chat server (else from the
             environment, see ChatPlannerConfig.from_env).
-        blur_threshold: T_blur (default: 150, the paper's).
+        blur_threshold: T_blur (default: 150, the paper's, for a real camera; 0 on
+            the sim, see :data:`SIM_BLUR_THRESHOLD`).
         control_dt: Seconds per loop step.
         ros_topic: The ros2 back-end's Twist topic.
         network_interface: The unitree back-end's network interface.
@@ -78,7 +83,7 @@ class RunOptions:
     planner_url: str | None = None
     planner_model: str | None = None
     planner_key: str | None = None
-    blur_threshold: float = loop.LoopConfig.blur_threshold
+    blur_threshold: float | None = None
     control_dt: float = loop.LoopConfig.control_dt
     ros_topic: str = "cmd_vel"
     network_interface: str | None = None
@@ -151,6 +156,13 @@ def make_scene(options: RunOptions, bundle: Bundle, robot: str, generate: SceneG
     return scene
 
 
+def blur_threshold(options: RunOptions) -> float:
+    """T_blur: the flag's, else 0 on the sim (:data:`SIM_BLUR_THRESHOLD`), else the paper's."""
+    if options.blur_threshold is not None:
+        return options.blur_threshold
+    return SIM_BLUR_THRESHOLD if options.backend == "sim" else loop.LoopConfig.blur_threshold
+
+
 def make_detector(options: RunOptions, bundle: Bundle, backend):
     kind = options.detector or ("color" if options.backend == "sim" else "yolo")
     if kind == "color":
@@ -209,7 +221,7 @@ def run_session(options: RunOptions, generate: SceneGenerator | None = None) -> 
     if options.planner == "rule":
         RulePlanner(bundle.vocab).make_plan(task)  # PlanError (exit 2) before moving
     config = loop.LoopConfig(control_dt=options.control_dt, max_steps=options.max_steps,
-                             blur_threshold=options.blur_threshold)  # fmt: skip
+                             blur_threshold=blur_threshold(options))  # fmt: skip
     backend = _open_backend(options, bundle, spec.name, scene)
     camera = video = None
     try:

@@ -5,10 +5,13 @@ The bundle's locomotion policy (NumPy) walks the robot at its control rate
 boxes of their class's size, each in its class's colour
 (:func:`lovon_jax.perception.detectors.class_color`), so the colour detector
 finds them in the front camera's rendered pixels and the blur gate measures real
-frames. Objects are visual only (no collisions): the robot stops at them on the
-L2MM's success, as a real one would. A generated scene's walls and furniture are
-static boxes in grey and brown (saturation below the colour detector's cut) that
-the robot's feet and trunk collide with and that hide what is behind them.
+frames. A generated scene's walls and furniture are static boxes in grey and
+brown (saturation below the colour detector's cut) that hide what is behind them.
+They and the objects standing on the floor are solid, as in the navigation env: the
+robot's feet and trunk collide with them, and so does a small sphere around the
+front camera (:data:`CAMERA_GUARD_RADIUS`), which keeps the lens from entering a
+box the robot walks up to (a camera inside a box sees none of it, and the target
+vanishes just as it should fill the view). Table-top objects collide with nothing.
 
 A scene is a :class:`SimScene` (objects, walls and furniture, the robot's start
 pose and, for a generated scene, its own task). :func:`generated_scene` reads one
@@ -33,6 +36,17 @@ from lovon_jax.runtime.locomotion_policy import LocomotionPolicy
 # Classes without a size in the scene generator's table (x, y, z extents, m).
 DEFAULT_SIZE = (0.4, 0.4, 0.6)
 OBJECT_PREFIX = "lovon_object_"
+CAMERA_GUARD = "lovon_camera_guard"
+# The camera's collision sphere, m: a real camera sits in a housing a few cm deep.
+CAMERA_GUARD_RADIUS = 0.06
+# Contact bits: the floor (contype 1) touches the robot's feet and trunk (conaffinity 1);
+# solid scene boxes touch those and the camera guard (conaffinity 2), the floor does not.
+SOLID_CONTYPE = 1 | 2
+GUARD_CONAFFINITY = 2
+# The cameras' near clipping plane, m. MuJoCo puts it at vis.map.znear x the model's
+# extent: 0.18 m in a generated 18 m scene, which cut away the faces of a target the
+# robot had walked up to.
+NEAR_PLANE_M = 0.01
 OBSTACLE_PREFIX = "lovon_obstacle_"
 WALL_RGBA = (0.72, 0.72, 0.75, 1.0)  # saturation 0.04
 FURNITURE_RGBA = (0.55, 0.42, 0.3, 1.0)  # saturation 0.45 (the colour detector's cut is 0.7)
@@ -49,6 +63,8 @@ class SceneObject:
         size: (x, y, z) extents, m.
         yaw: Its heading, rad.
         base_height: Height of its bottom face, m.
+        blocks: The robot cannot walk through it (it stands on the floor), as in
+            the navigation env; a table-top object collides with nothing.
     """
 
     name: str
@@ -57,6 +73,7 @@ class SceneObject:
     size: tuple[float, float, float]
     yaw: float = 0.0
     base_height: float = 0.0
+    blocks: bool = True
 
     def corners(self) -> np.ndarray:
         """The box's 8 corners in the world.  # [8, 3]"""
@@ -151,7 +168,7 @@ def generated_scene(arrays, info, class_names: Sequence[str]) -> SimScene:
         pos, half = np.asarray(arrays.object_pos[j], float), np.asarray(arrays.object_half[j], float)
         objects.append(SceneObject(name, list(class_names).index(name), (float(pos[0]), float(pos[1])),
                                    tuple(float(2.0 * h) for h in half), float(arrays.object_yaw[j]),
-                                   float(pos[2] - half[2])))  # fmt: skip
+                                   float(pos[2] - half[2]), bool(arrays.object_blocks[j])))  # fmt: skip
     obstacles = tuple(
         Obstacle("wall" if int(arrays.obstacle_kind[i]) == 0 else "furniture",
                  tuple(float(v) for v in arrays.obstacle_pos[i]),
@@ -175,9 +192,10 @@ def scene_model(robot: str, scene: SimScene):
 
     Objects and obstacles are bodies appended to the world body, so the robot's
     body, joint and geom ids and its keyframes stay those of
-    ``robots.load_model(robot)``. Obstacles have ``contype`` 1 like the floor, so
-    they collide with the robot's feet and trunk (``conaffinity`` 1); objects
-    collide with nothing.
+    ``robots.load_model(robot)``; so is the camera guard, a last child of the
+    robot's root body (its geom comes after the robot's). Obstacles and the objects
+    that block (those standing on the floor) collide with the robot's feet, trunk
+    and camera guard; table-top objects collide with nothing.
     """
     from lovon_jax.runtime import mujoco_robot  # noqa: F401  (MUJOCO_GL before mujoco)
     import mujoco
@@ -185,6 +203,7 @@ def scene_model(robot: str, scene: SimScene):
     from lovon_jax import robots
 
     spec = mujoco.MjSpec.from_file(str(robots.model_path(robot)))
+    _add_camera_guard(spec, robot)
     for i, obj in enumerate(scene.objects):
         name = f"{OBJECT_PREFIX}{i}"
         spec.add_material(name=name, rgba=[*class_color(obj.cls), 1.0], specular=0.0, shininess=0.0)
@@ -195,14 +214,36 @@ def scene_model(robot: str, scene: SimScene):
             quat=list(_yaw_quat(obj.yaw)),
         )
         body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, material=name,
-                      contype=0, conaffinity=0)  # fmt: skip
+                      contype=SOLID_CONTYPE if obj.blocks else 0, conaffinity=0, condim=3)  # fmt: skip
     for i, box in enumerate(scene.obstacles):
         name = f"{OBSTACLE_PREFIX}{i}"
         body = spec.worldbody.add_body(name=name, pos=list(box.centre), quat=list(_yaw_quat(box.yaw)))
         body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[s / 2.0 for s in box.size],
-                      rgba=list(WALL_RGBA if box.kind == "wall" else FURNITURE_RGBA), contype=1, conaffinity=0,
+                      rgba=list(WALL_RGBA if box.kind == "wall" else FURNITURE_RGBA), contype=SOLID_CONTYPE, conaffinity=0,
                       condim=3)  # fmt: skip
-    return spec.compile()
+    model = spec.compile()
+    model.vis.map.znear = NEAR_PLANE_M / model.stat.extent
+    return model
+
+
+def _add_camera_guard(spec, robot: str) -> None:
+    """Adds the camera's collision sphere to ``spec``: a body at the front camera's
+    position (at the home keyframe) in the frame of the camera's root body, as that
+    body's last child, so no robot body or geom id moves."""
+    import mujoco
+
+    from lovon_jax import robots
+
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)  # (mj_kinematics leaves the cameras' poses unset)
+    camera = model.camera(str(robots.load_spec(robot).camera["name"]))
+    root = int(model.body_rootid[camera.bodyid[0]])
+    offset = data.xmat[root].reshape(3, 3).T @ (data.cam_xpos[camera.id] - data.xpos[root])
+    body = spec.body(model.body(root).name).add_body(name=CAMERA_GUARD, pos=[float(v) for v in offset])
+    body.add_geom(name=CAMERA_GUARD, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[CAMERA_GUARD_RADIUS, 0, 0],
+                  contype=0, conaffinity=GUARD_CONAFFINITY, condim=3, group=4, density=0.0)  # fmt: skip
 
 
 def _yaw_quat(yaw: float) -> np.ndarray:
