@@ -140,11 +140,11 @@ def test_the_sim_model_holds_the_generators_objects_walls_and_start(fresh) -> No
 
 
 def test_floor_objects_are_solid_and_the_camera_cannot_enter_them(fresh) -> None:
-    """The Go2's camera sits 14 cm ahead of its trunk's collision box: without solid
-    objects, a camera guard and a near plane of 1 cm (MuJoCo's default scales with the
+    """The Go2's camera sits 14 cm ahead of its trunk's collision box: without objects
+    that stop a camera guard and a near plane of 1 cm (MuJoCo's default scales with the
     scene, 18 cm here), it walked into its target and lost it just short of success."""
     for obj, blocks in zip(fresh["objects"], fresh["blocks"]):
-        assert obj["contype"] == (sim.SOLID_CONTYPE if blocks else 0)  # table tops collide with nothing
+        assert obj["contype"] == (sim.OBJECT_CONTYPE if blocks else 0)  # table tops collide with nothing
     assert any(fresh["blocks"]) and not all(fresh["blocks"])
     assert fresh["guard"] == [0, sim.GUARD_CONAFFINITY] and fresh["robot_geoms_kept"]
     assert fresh["near_plane_m"] == pytest.approx(sim.NEAR_PLANE_M)

@@ -7,11 +7,13 @@ boxes of their class's size, each in its class's colour
 finds them in the front camera's rendered pixels and the blur gate measures real
 frames. A generated scene's walls and furniture are static boxes in grey and
 brown (saturation below the colour detector's cut) that hide what is behind them.
-They and the objects standing on the floor are solid, as in the navigation env: the
-robot's feet and trunk collide with them, and so does a small sphere around the
-front camera (:data:`CAMERA_GUARD_RADIUS`), which keeps the lens from entering a
-box the robot walks up to (a camera inside a box sees none of it, and the target
-vanishes just as it should fill the view). Table-top objects collide with nothing.
+The robot's feet and trunk collide with them, and so does a small sphere around the
+front camera (:data:`CAMERA_GUARD_RADIUS`). Objects standing on the floor block the
+robot, as in the navigation env, but through the camera guard alone: it keeps the
+lens from entering a box the robot walks up to (a camera inside a box sees none of
+it, and the target vanishes just as it should fill the view), and the legs pass
+through, since a dog-sized box would trip the feet where the navigation env, whose
+collisions stop the base, never does. Table-top objects collide with nothing.
 
 A scene is a :class:`SimScene` (objects, walls and furniture, the robot's start
 pose and, for a generated scene, its own task). :func:`generated_scene` reads one
@@ -40,9 +42,11 @@ CAMERA_GUARD = "lovon_camera_guard"
 # The camera's collision sphere, m: a real camera sits in a housing a few cm deep.
 CAMERA_GUARD_RADIUS = 0.06
 # Contact bits: the floor (contype 1) touches the robot's feet and trunk (conaffinity 1);
-# solid scene boxes touch those and the camera guard (conaffinity 2), the floor does not.
-SOLID_CONTYPE = 1 | 2
+# walls and furniture touch those and the camera guard (conaffinity 2), the floor does
+# not; floor-standing objects touch the camera guard alone.
 GUARD_CONAFFINITY = 2
+SOLID_CONTYPE = 1 | GUARD_CONAFFINITY
+OBJECT_CONTYPE = GUARD_CONAFFINITY
 # The cameras' near clipping plane, m. MuJoCo puts it at vis.map.znear x the model's
 # extent: 0.18 m in a generated 18 m scene, which cut away the faces of a target the
 # robot had walked up to.
@@ -63,8 +67,9 @@ class SceneObject:
         size: (x, y, z) extents, m.
         yaw: Its heading, rad.
         base_height: Height of its bottom face, m.
-        blocks: The robot cannot walk through it (it stands on the floor), as in
-            the navigation env; a table-top object collides with nothing.
+        blocks: The robot cannot walk into it (it stands on the floor), as in the
+            navigation env: it stops the camera guard; a table-top object collides
+            with nothing.
     """
 
     name: str
@@ -193,9 +198,9 @@ def scene_model(robot: str, scene: SimScene):
     Objects and obstacles are bodies appended to the world body, so the robot's
     body, joint and geom ids and its keyframes stay those of
     ``robots.load_model(robot)``; so is the camera guard, a last child of the
-    robot's root body (its geom comes after the robot's). Obstacles and the objects
-    that block (those standing on the floor) collide with the robot's feet, trunk
-    and camera guard; table-top objects collide with nothing.
+    robot's root body (its geom comes after the robot's). Obstacles collide with the
+    robot's feet, trunk and camera guard, the objects that block (those standing on
+    the floor) with the camera guard, table-top objects with nothing.
     """
     from lovon_jax.runtime import mujoco_robot  # noqa: F401  (MUJOCO_GL before mujoco)
     import mujoco
@@ -214,7 +219,7 @@ def scene_model(robot: str, scene: SimScene):
             quat=list(_yaw_quat(obj.yaw)),
         )
         body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, material=name,
-                      contype=SOLID_CONTYPE if obj.blocks else 0, conaffinity=0, condim=3)  # fmt: skip
+                      contype=OBJECT_CONTYPE if obj.blocks else 0, conaffinity=0, condim=3)  # fmt: skip
     for i, box in enumerate(scene.obstacles):
         name = f"{OBSTACLE_PREFIX}{i}"
         body = spec.worldbody.add_body(name=name, pos=list(box.centre), quat=list(_yaw_quat(box.yaw)))
