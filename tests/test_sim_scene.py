@@ -62,11 +62,11 @@ slab_id = probe.robot.model.geom(f"{sim.OBSTACLE_PREFIX}0").id
 feet = {probe.robot.model.geom(g).id for g in probe.robot.spec.all_foot_geoms}
 touching = {int(c.geom1) if int(c.geom2) == slab_id else int(c.geom2)
             for c in probe.robot.data.contact[: probe.robot.data.ncon] if slab_id in (int(c.geom1), int(c.geom2))}
-# the shipped Go2 walks into a suitcase 0.9 m ahead (an edge towards it): its camera must
+# the shipped Go2 walks into a suitcase 0.9 m ahead (a face towards it): its camera must
 # stay outside the box, and the colour detector must see the box fill the success region
 from lovon_jax.perception.detectors import ColorDetector
 suitcase = vocab.class_names.index("suitcase")
-ahead = sim.SimScene((sim.SceneObject("suitcase", suitcase, (0.9, 0.0), sim.object_size("suitcase"), 0.785),))
+ahead = sim.SimScene((sim.SceneObject("suitcase", suitcase, (0.9, 0.0), sim.object_size("suitcase"), 0.0),))
 walker = sim.SimBackend("go2", load_policy(SHIPPED), ahead)
 box = walker.robot.model.geom(f"{sim.OBJECT_PREFIX}0")
 cam = walker.robot.model.camera(str(walker.robot.spec.camera["name"])).id
@@ -150,7 +150,8 @@ def test_floor_objects_are_solid_and_the_camera_cannot_enter_them(fresh) -> None
     assert fresh["near_plane_m"] == pytest.approx(sim.NEAR_PLANE_M)
     walk = fresh["walk"]
     assert not walk["camera_inside"] and not walk["fallen"]
-    assert 0.2 < walk["base_x"] < 0.9  # it walked up to the box and stopped there
+    # stopped with the guard on the face: 0.9 - 0.225 (half the box) - 0.33 (camera) - 0.06 = 0.29
+    assert 0.2 < walk["base_x"] < 0.4
     thresholds = (0.30, 0.40)  # the suitcase's success thresholds (w, h)
     assert walk["cls"] >= 0 and walk["w"] >= thresholds[0] and walk["h"] >= thresholds[1]
 
