@@ -102,7 +102,8 @@ print(json.dumps({
     "robot_geoms_kept": all(model.geom(i).name == bare.geom(i).name for i in range(bare.ngeom)),
     "near_plane_m": float(model.vis.map.znear * model.stat.extent),
     "walk": {"camera_inside": camera_inside, "fallen": fallen, "base_x": float(walker.robot.data.qpos[0]),
-             "cls": int(seen.cls), "w": float(seen.w), "h": float(seen.h)},
+             "cls": int(seen.cls), "w": float(seen.w), "h": float(seen.h),
+             "thresholds": [vocab.classes[suitcase].w_threshold, vocab.classes[suitcase].h_threshold]},
 }))
 backend.close()
 probe.close()
@@ -152,8 +153,8 @@ def test_floor_objects_are_solid_and_the_camera_cannot_enter_them(fresh) -> None
     assert not walk["camera_inside"] and not walk["fallen"]
     # stopped with the guard on the face: 0.9 - 0.225 (half the box) - 0.33 (camera) - 0.06 = 0.29
     assert 0.2 < walk["base_x"] < 0.4
-    thresholds = (0.30, 0.40)  # the suitcase's success thresholds (w, h)
-    assert walk["cls"] >= 0 and walk["w"] >= thresholds[0] and walk["h"] >= thresholds[1]
+    w_threshold, h_threshold = walk["thresholds"]  # the suitcase's: 0.30, 0.40
+    assert walk["cls"] >= 0 and walk["w"] >= w_threshold and walk["h"] >= h_threshold
 
 
 def test_the_blur_gate_is_off_on_the_sims_renders_unless_asked_for() -> None:
