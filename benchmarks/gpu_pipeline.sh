@@ -1,0 +1,38 @@
+#!/bin/bash
+# The whole pipeline on one GPU (`lovon train --preset PRESET --robot ROBOT`, the shipped walking
+# policy, no videos: a device machine has no GL libraries unless they are carried), cut at
+# BUDGET_S so each command ends inside the device's 10-minute limit. Run the same command
+# again on the same warm machine (RUN lives in /tmp there) and the pipeline goes on from its
+# last checkpoint. Once it has finished, the pretrained L2MM is evaluated on the same held-out
+# scenes (the baseline the fine-tuning must beat) and the bundle, the summaries and the
+# evaluations are tarred into $OUT (records.tgz, bundle.tgz). Usage on the device machine, after the wheel install line:
+#   BUDGET_S=540 EPOCHS=6 bash benchmarks/gpu_pipeline.sh
+set -uo pipefail
+export PYTHONUNBUFFERED=1
+OUT=${OUT:-/tmp/out}
+RUN=${RUN:-/tmp/run_gpu_pipeline}
+PRESET=${PRESET:-gpu}
+ROBOT=${ROBOT:-go2}
+BUDGET_S=${BUDGET_S:-540}
+EPOCHS=${EPOCHS:-6}
+export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-/tmp/jax_cache}
+t0=$(date +%s)
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > "$OUT/device.txt" 2>&1
+timeout "$(( BUDGET_S - 60 ))" lovon train --preset "$PRESET" --robot "$ROBOT" --out "$RUN" \
+  --set locomotion_source=shipped --set language.optim.epochs="$EPOCHS" --set eval.video=false \
+  ${EXTRA_SET:-} 2>&1 | tee -a "$OUT/pipeline.log"
+echo "pipeline exit ${PIPESTATUS[0]} after $(( $(date +%s) - t0 )) s" | tee -a "$OUT/pipeline.log"
+for f in language/summary.json navigation/metrics.jsonl navigation/summary.json; do
+  [ -f "$RUN/$f" ] && cp "$RUN/$f" "$OUT/${f//\//-}"
+done
+[ -f "$RUN/summary.json" ] || exit 0
+episodes=$(python3 -c "import json; print(json.load(open('$RUN/config.json'))['config']['eval']['episodes'])")
+for scenario in $(ls "$RUN/eval"); do
+  [ -d "$RUN/eval/$scenario" ] || continue
+  target="$RUN/pretrained-eval/$scenario"
+  [ -f "$target/results.json" ] || lovon eval navigation --policy "$RUN/language" --robot "$ROBOT" \
+    --episodes "$episodes" --scenario "$scenario" --out "$target" > /dev/null
+done
+# $OUT takes 8 files at most: the records in one archive, the bundle in another
+tar czf "$OUT/records.tgz" -C "$RUN" --exclude='*.mp4' summary.md summary.json config.json eval pretrained-eval
+tar czf "$OUT/bundle.tgz" -C "$RUN" bundle
