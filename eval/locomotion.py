@@ -324,7 +324,8 @@ def tracking_metrics(
     xy = np.concatenate([trajectory["xy0"][None], trajectory["xy"]])
     distance = (np.linalg.norm(np.diff(xy, axis=0), axis=-1) * alive).sum(0)  # [N] m
     energy = (trajectory["power"] * alive).sum(0) * dt  # [N] J
-    fell = (first_end & trajectory["fall"]).any(0)
+    fall_step = first_end & trajectory["fall"]
+    fell = fall_step.any(0)
     diverged = (first_end & ~trajectory["fall"]).any(0)
     total_distance = float(distance.sum())
     per_episode = {
@@ -338,6 +339,7 @@ def tracking_metrics(
             axis=-1,
         ),
         "fell": fell,
+        "fall_s": np.where(fell, (np.argmax(fall_step, axis=0) + 1) * dt, np.nan),
         "distance_m": distance,
     }
     energy_per_m = (
@@ -357,6 +359,20 @@ def tracking_metrics(
         "standing_episodes": int((np.abs(command[0]).sum(-1) == 0.0).sum()),
         "per_episode": per_episode,
     }
+
+
+def fall_records(per_episode: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    """The episodes that fell: index, command (vx, vy, wz) and the time of the fall, s,
+    so that a user can see which commands (and whether the pushes, every
+    ``push_interval_s``) bring the robot down."""
+    return [
+        {
+            "episode": int(i),
+            "command": [round(float(c), 3) for c in per_episode["command"][i]],
+            "at_s": round(float(per_episode["fall_s"][i]), 2),
+        }
+        for i in np.flatnonzero(per_episode["fell"])
+    ]
 
 
 def _json_number(value: Any) -> Any:
@@ -413,6 +429,7 @@ def evaluate_locomotion(
             k: _json_number(v) for k, v in metrics.items() if k != "per_episode"
         },
         "targets": TARGETS.get(source.robot, {}),
+        "falls": fall_records(metrics["per_episode"]),
         "plot": PLOT_FILE,
         "video": None,
         "env": config_lib.to_dict(env.config),

@@ -142,6 +142,7 @@ def markdown_report(results: dict) -> str:
         lines.append(
             f"| {label} | {_cell(m[key])} | {'' if target is None else f'<= {target:g}'} |"
         )
+    lines += _fall_lines(results.get("falls", []))
     lines += ["", f"![commanded vs achieved]({PLOT_FILE})", ""]
     if results.get("video"):
         lines.append(
@@ -150,3 +151,17 @@ def markdown_report(results: dict) -> str:
     else:
         lines.append(f"No video: {results.get('video_error', 'disabled')}")
     return "\n".join(lines) + "\n"
+
+
+def _fall_lines(falls: list[dict], shown: int = 20) -> list[str]:
+    """The episodes that fell, with their commands (the first ``shown``)."""
+    if not falls:
+        return []
+    lines = ["", f"Falls ({len(falls)}):", "", "| episode | vx (m/s) | vy (m/s) | wz (rad/s) | at (s) |",
+             "| ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    for fall in falls[:shown]:
+        vx, vy, wz = fall["command"]
+        lines.append(f"| {fall['episode']} | {vx:.2f} | {vy:.2f} | {wz:.2f} | {fall['at_s']:.2f} |")
+    if len(falls) > shown:
+        lines.append(f"| ... {len(falls) - shown} more in locomotion_eval.json | | | | |")
+    return lines

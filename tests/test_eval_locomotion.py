@@ -105,6 +105,7 @@ def test_the_metrics_are_finite_and_in_range(results) -> None:
     assert results["pushes"] and results["push_max_speed"] > 0.0
     assert results["env"]["episode_length_s"] == 1.0
     assert results["targets"]["lin_vel_error_m_s"] == 0.10
+    assert len(results["falls"]) == round(m["fall_rate"] * results["episodes"])
 
 
 def _trajectory() -> dict:
@@ -145,6 +146,8 @@ def test_tracking_metrics_by_hand() -> None:
     assert m["cost_of_transport"] == pytest.approx(m["energy_per_m_J"] / (9.81 * 10.0))
     assert m["per_episode"]["achieved"][0].tolist() == pytest.approx([0.8, 0.0, 0.4])
     assert m["per_episode"]["fell"].tolist() == [False, True]
+    assert np.isnan(m["per_episode"]["fall_s"][0]) and m["per_episode"]["fall_s"][1] == 1.5
+    assert ev.fall_records(m["per_episode"]) == [{"episode": 1, "command": [0.0, 0.0, 0.0], "at_s": 1.5}]
     assert m["standing_episodes"] == 1
 
 
@@ -226,3 +229,12 @@ def test_cli_bad_input_exits_2(args, message, run_dir, tmp_path, capsys) -> None
     argv = ["eval", "locomotion", *(a.format(**paths) for a in args)]
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_report_lists_the_falls_with_their_commands(results) -> None:
+    from lovon_jax.eval.locomotion_report import markdown_report
+
+    fall = {"episode": 3, "command": [0.5, -0.2, 1.0], "at_s": 5.02}
+    text = markdown_report({**results, "falls": [fall]})
+    assert "Falls (1):" in text and "| 3 | 0.50 | -0.20 | 1.00 | 5.02 |" in text
+    assert "Falls" not in markdown_report({**results, "falls": []})
