@@ -5,7 +5,8 @@
 # again on the same warm machine (RUN lives in /tmp there) and the pipeline goes on from its
 # last checkpoint. Once it has finished, the pretrained L2MM is evaluated on the same held-out
 # scenes (the baseline the fine-tuning must beat) and the bundle, the summaries and the
-# evaluations are tarred into $OUT (records.tgz, bundle.tgz). Usage on the device machine, after the wheel install line:
+# evaluations are tarred into $OUT (records.tgz, bundle.tgz). Usage on the device machine,
+# after the wheel install line:
 #   BUDGET_S=540 EPOCHS=6 bash benchmarks/gpu_pipeline.sh
 set -uo pipefail
 export PYTHONUNBUFFERED=1
@@ -26,9 +27,10 @@ for f in language/summary.json navigation/metrics.jsonl navigation/summary.json;
   [ -f "$RUN/$f" ] && cp "$RUN/$f" "$OUT/${f//\//-}"
 done
 [ -f "$RUN/summary.json" ] || exit 0
-episodes=$(python3 -c "import json; print(json.load(open('$RUN/config.json'))['config']['eval']['episodes'])")
-for scenario in $(ls "$RUN/eval"); do
-  [ -d "$RUN/eval/$scenario" ] || continue
+# the pipeline's own eval settings, from its config: the same episodes and scenarios
+read -r episodes scenarios < <(python3 -c "import json; e = json.load(open('$RUN/config.json'))['config']['eval']
+print(e['episodes'], ' '.join(e['scenarios']))")
+for scenario in $scenarios; do
   target="$RUN/pretrained-eval/$scenario"
   [ -f "$target/results.json" ] || lovon eval navigation --policy "$RUN/language" --robot "$ROBOT" \
     --episodes "$episodes" --scenario "$scenario" --out "$target" > /dev/null
