@@ -68,6 +68,7 @@ class CameraConfig:
         sharp_vib: sharpness decay per rad/s of roll and pitch rate (gait vibration).
         sharp_noise: log-normal noise of the sharpness.
         blur_threshold: T_blur of the blur gate (the paper's 150).
+        blur_max_hold: blurred frames in a row the gate replaces by the last clear one.
         smooth_window: frames of the moving-average smoother.
     """
 
@@ -89,6 +90,7 @@ class CameraConfig:
     sharp_vib: float = 0.6
     sharp_noise: float = 0.15
     blur_threshold: float = blur.DEFAULT_THRESHOLD
+    blur_max_hold: int = blur.DEFAULT_MAX_HOLD
     smooth_window: int = 3
 
 
@@ -363,7 +365,8 @@ def perceive(state: PerceptionState, raw, frame_sharpness, config: CameraConfig,
     Returns:
         (new state, class [...] int32, box [..., 5] float32 (conf, cx, cy, w, h)).
     """
-    gate, gated = blur.blur_gate(state.gate, raw, frame_sharpness, config.blur_threshold, xp)
+    gate, gated = blur.blur_gate(state.gate, raw, frame_sharpness, config.blur_threshold,
+                                 config.blur_max_hold, xp)  # fmt: skip
     cls = xp.round(gated[..., 0]).astype(xp.int32)
     smoother, cls, box = smoothing.smooth(state.smoother, cls, gated[..., 1:], num_classes, xp)
     return PerceptionState(gate, smoother), cls, box

@@ -50,6 +50,20 @@ def test_blur_gate_keeps_the_last_clear_detection() -> None:
     assert used == [frames[0][0], frames[0][0], frames[2][0]]
 
 
+def test_blur_gate_holds_the_clear_detection_for_max_hold_frames_only() -> None:
+    state = blur.initial_gate(np.zeros((1, 5)))
+    clear, blurred = np.array([[0.9, 0.5, 0.5, 0.2, 0.3]]), np.array([[0.4, 0.8, 0.5, 0.1, 0.2]])
+    state, _ = blur.blur_gate(state, clear, np.array([400.0]), 150.0, max_hold=2)
+    used = []
+    for _ in range(4):
+        state, gated = blur.blur_gate(state, blurred, np.array([20.0]), 150.0, max_hold=2)
+        used.append(gated[0].tolist())
+    assert used == [clear[0].tolist()] * 2 + [blurred[0].tolist()] * 2
+    state, gated = blur.blur_gate(state, clear * 0.5, np.array([400.0]), 150.0, max_hold=2)
+    state, gated = blur.blur_gate(state, blurred, np.array([20.0]), 150.0, max_hold=2)
+    np.testing.assert_allclose(gated, clear * 0.5)  # a clear frame starts the count again
+
+
 def test_blur_gate_passes_blurred_frames_before_any_clear_one() -> None:
     state = blur.initial_gate(np.zeros((2, 5)))
     detection = np.arange(10.0).reshape(2, 5)

@@ -53,6 +53,7 @@ class LoopConfig:
         control_dt: Seconds per step (the L2MM's rate).
         max_steps: Steps before the run ends (a failure).
         blur_threshold: T_blur on the Laplacian variance of grey frames.
+        blur_max_hold: Blurred frames in a row replaced by the last clear one.
         smoothing_window: Frames in the smoother's window.
         subgoal_timeout_s: A sub-goal not reached in this time fails.
         watchdog: Stall limits.
@@ -62,6 +63,7 @@ class LoopConfig:
     control_dt: float = 0.1
     max_steps: int = 3000
     blur_threshold: float = blur.DEFAULT_THRESHOLD
+    blur_max_hold: int = blur.DEFAULT_MAX_HOLD
     smoothing_window: int = 3
     subgoal_timeout_s: float = 60.0
     watchdog: WatchdogConfig = WatchdogConfig()
@@ -72,6 +74,8 @@ class LoopConfig:
             raise ValueError("LoopConfig: control_dt > 0, max_steps >= 1, smoothing_window >= 1")
         if not self.blur_threshold >= 0:
             raise ValueError(f"the blur threshold must be >= 0, got {self.blur_threshold}")
+        if self.blur_max_hold < 0:
+            raise ValueError(f"blur_max_hold must be >= 0 frames, got {self.blur_max_hold}")
 
 
 @dataclasses.dataclass
@@ -177,7 +181,7 @@ class TaskLoop:
             detection = sanitize(None, 1)[0]
         self.invalid_detections += int(invalid)
         self.gate, gated = blur.blur_gate(self.gate, detection.as_array(), sharpness,
-                                          self.config.blur_threshold)  # fmt: skip
+                                          self.config.blur_threshold, self.config.blur_max_hold)  # fmt: skip
         self.smoother, cls, box = smoothing.smooth(
             self.smoother, int(gated[0]), gated[1:], self.language.num_classes
         )
