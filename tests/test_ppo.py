@@ -155,3 +155,11 @@ def test_envs_split_over_two_cpu_devices() -> None:
     assert report["devices"] == 2
     assert report["shards"] == [[CONFIG.num_envs // 2, 2]] * 2  # each device steps half the envs
     assert report["diff"] < 1e-5  # the same training as on one device, up to reduction order
+
+
+def test_the_progress_line_says_when_no_episode_ended() -> None:
+    from lovon_jax.train import ppo_loop
+
+    assert ppo_loop._episode_figures({"episode/return": float("nan")}) == "no episode ended in this call"
+    assert ppo_loop._episode_figures({}) == "no episode ended in this call"
+    assert ppo_loop._episode_figures({"episode/return": 3.14159, "episode/length": 99.6}) == "return 3.14, length 100"

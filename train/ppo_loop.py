@@ -86,10 +86,8 @@ def run_calls(
         if primary:
             metrics_log.write(record)
             checkpoint.save(manager, call, state)
-        log(f"call {call + 1}/{config.num_calls}: {int(state.env_steps):,} steps, return "
-            f"{metrics.get('episode/return', float('nan')):.2f}, length "
-            f"{metrics.get('episode/length', float('nan')):.0f}, "
-            f"{record['env_steps_per_s']:,.0f} steps/s")  # fmt: skip
+        log(f"call {call + 1}/{config.num_calls}: {int(state.env_steps):,} steps, "
+            f"{_episode_figures(metrics)}, {record['env_steps_per_s']:,.0f} steps/s")  # fmt: skip
         if max_seconds is not None and distributed.from_primary(  # process 0's clock decides
             np.int32(time.perf_counter() - started > max_seconds)
         ):
@@ -110,3 +108,12 @@ def run_calls(
         "last": record,
     }
     return state, summary
+
+
+def _episode_figures(metrics: dict) -> str:
+    """The progress line's episode part; a call in which no episode ended (long episodes
+    that all started together) has no return to show, rather than a NaN."""
+    value = metrics.get("episode/return", float("nan"))
+    if not np.isfinite(value):
+        return "no episode ended in this call"
+    return f"return {value:.2f}, length {metrics.get('episode/length', float('nan')):.0f}"
