@@ -53,7 +53,8 @@ def navigation_run(language_run: Path, tmp_path_factory) -> tuple[Path, dict, di
     from lovon_jax.train.finetune import train_navigation
 
     out = tmp_path_factory.mktemp("navigation") / "run"
-    config = apply_overrides(navigation_preset("test"), ["nav.kinematic=true"])
+    # two iterations: the first with the critic warming up (no PPO policy term)
+    config = apply_overrides(navigation_preset("test"), ["nav.kinematic=true", "critic_warmup=0.5"])
     first = train_navigation(config, language_run, "go2", out, progress=False, max_seconds=0.0)
     second = train_navigation(config, language_run, "go2", out, progress=False)
     return out, first, second
@@ -71,6 +72,7 @@ def test_cut_fine_tuning_resumes_and_tracks_heldout_accuracy(navigation_run) -> 
             assert np.isfinite(record[key]), key
     assert 0.0 <= second["heldout_finetuned"]["heldout/mission"] <= 1.0
     assert "heldout_drop_points" in second
+    assert [r["loss/reinforcement_weight"] for r in records] == [0.0, 1.0]  # the critic warmed up first
 
 
 def test_best_is_the_highest_validation_success_and_its_params_score_it(navigation_run,

@@ -192,6 +192,7 @@ def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthet
     base = ppo.ppo_loss(networks, config.ppo)
     total_iterations = config.ppo.num_calls * config.ppo.iterations_per_call
     num_synthetic = int(synthetic["cur_len"].shape[0])
+    warmup_iterations = round(config.critic_warmup * total_iterations)
 
     def loss(params: ppo.PolicyParams, minibatch, key, iteration):
         key_ppo, key_syn = jax.random.split(key)
@@ -209,11 +210,14 @@ def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthet
         grounding = supervised_terms(l2mm_forward(language.models, params.policy["l2mm"], batch),
                                      batch["motion"], batch["mission_out"], batch["search_out"],
                                      config.beta)  # fmt: skip
-        # the value loss always trains the critic; the policy terms are weighted
+        # the value loss always trains the critic; the policy terms are weighted, and
+        # off while the critic warms up
         policy_terms = ppo_total - metrics["v_loss"]
-        total = (config.reinforcement_weight * policy_terms + metrics["v_loss"]
+        w_reinforcement = config.reinforcement_weight * (iteration >= warmup_iterations)
+        total = (w_reinforcement * policy_terms + metrics["v_loss"]
                  + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"])  # fmt: skip
         metrics = {**metrics, "total_loss": total, "imitation_weight": w_imitation,
+                   "reinforcement_weight": w_reinforcement,
                    **{f"imitation_{k}": v for k, v in imitation.items()},
                    **{f"grounding_{k}": v for k, v in grounding.items()}}  # fmt: skip
         return total, metrics

@@ -231,6 +231,10 @@ class NavigationConfig:
         beta: weight of the motion MSE in the supervised terms (as pretraining).
         reinforcement_weight: weight of the PPO term (0 = imitation only, the
             ablation's arm; the value function is still fitted).
+        critic_warmup: share of the run's iterations, at its start, in which the PPO
+            policy term is off (the critic, imitation and grounding still train), so
+            the policy is not pushed along the advantages of a critic that has not
+            yet learnt the returns.
         imitation_start, imitation_end: weight of the imitation term, annealed
             linearly over the run.
         grounding_weight: weight of the supervised term on synthetic samples.
@@ -259,6 +263,7 @@ class NavigationConfig:
                                iterations_per_call=5, value_hidden=(256, 256))  # fmt: skip
     beta: float = 10.0
     reinforcement_weight: float = 1.0
+    critic_warmup: float = 0.0
     imitation_start: float = 1.0
     imitation_end: float = 0.1
     grounding_weight: float = 1.0
