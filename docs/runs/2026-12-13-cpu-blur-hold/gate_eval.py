@@ -1,5 +1,5 @@
 """One held-out eval, with the blur gate's hold limit (after) or without it (before)."""
-import sys, functools, json
+import sys
 from lovon_jax.perception import blur
 side, policy, scenario, out = sys.argv[1:]
 if side == "before":
