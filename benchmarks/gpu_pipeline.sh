@@ -27,13 +27,16 @@ for f in language/summary.json navigation/metrics.jsonl navigation/summary.json;
   [ -f "$RUN/$f" ] && cp "$RUN/$f" "$OUT/${f//\//-}"
 done
 [ -f "$RUN/summary.json" ] || exit 0
-# the pipeline's own eval settings, from its config: the same episodes and scenarios
-read -r episodes scenarios < <(python3 -c "import json; e = json.load(open('$RUN/config.json'))['config']['eval']
-print(e['episodes'], ' '.join(e['scenarios']))")
+# the pipeline's own eval settings, from its config: the same scenes (episodes, seed,
+# scenarios), base and walking policy
+read -r episodes seed kinematic scenarios < <(python3 -c "import json; e = json.load(open('$RUN/config.json'))['config']['eval']
+print(e['episodes'], e['seed'], '--kinematic' if e['kinematic'] else '-', ' '.join(e['scenarios']))")
+[ "$kinematic" = - ] && kinematic=
 for scenario in $scenarios; do
   target="$RUN/pretrained-eval/$scenario"
   [ -f "$target/results.json" ] || lovon eval navigation --policy "$RUN/language" --robot "$ROBOT" \
-    --episodes "$episodes" --scenario "$scenario" --out "$target" > /dev/null
+    --episodes "$episodes" --seed "$seed" $kinematic --scenario "$scenario" \
+    --locomotion-policy "$RUN/locomotion/policy" --out "$target" > /dev/null
 done
 # $OUT takes 8 files at most: the records in one archive, the bundle in another
 tar czf "$OUT/records.tgz" -C "$RUN" --exclude='*.mp4' summary.md summary.json config.json eval pretrained-eval
