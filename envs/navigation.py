@@ -17,9 +17,10 @@ next observation holds the L2MM's inputs, and ``state.teacher`` the rules' label
 for it (:func:`lovon_jax.rules.apply_rules`, the dataset's labels) for imitation.
 
 Walls and furniture are solid for the base's footprint circle in both modes: a
-step that would enter one is undone (the base stays where it was) and counted as
+step that would enter one keeps only its part along the surface it meets (the base
+slides past a corner it grazes, and stops when it walks in head-on) and is counted as
 a collision. In physics mode they are not MJX geoms (the robot walks on the
-locomotion model's flat floor); the undo moves the free joint back.
+locomotion model's flat floor); the free joint is moved to where the base slid.
 
 Success is what the executor declares (``success`` held while stopped); the env
 also checks it against the noise-free box of the true target
@@ -46,7 +47,7 @@ from lovon_jax import robots, rules
 from . import camera as cam
 from .navigation_rollout import make_rollout
 from .scenes import ROBOT_RADIUS, Scene
-from .scenes_geometry import circle_box_distance
+from .scenes_geometry import box_normals, circle_box_distance
 
 __all__ = ["NavAction", "NavConfig", "NavEnv", "NavRewardConfig", "NavState", "episode_success",
            "make_l2mm_policy", "make_nav_env", "make_rollout", "rules_policy", "teacher_labels"]  # fmt: skip
@@ -367,24 +368,44 @@ class NavEnv:
             tilt = self.config.gait_vibration * jnp.linalg.norm(velocity[:2])
             loco, fell = None, jnp.zeros((), bool)
         pose = pose.at[2].set(jnp.arctan2(jnp.sin(pose[2]), jnp.cos(pose[2])))
-        # entering a wall, furniture or an object is undone; a base already inside
-        # (an object moved onto it) may move, to get out
+        # a step into a wall, furniture or an object keeps only its part along the
+        # surface it meets (the base slides past a corner it grazes; head-on, it stops);
+        # a base already inside (an object moved onto it) may move, to get out
         collided = self._collides(scene, pose[:2]) & ~self._collides(scene, state.pose[:2])
-        pose = jnp.where(collided, pose.at[:2].set(state.pose[:2]), pose)
+        pose = jnp.where(collided, pose.at[:2].set(self._slide(scene, state.pose[:2], pose[:2])), pose)
         if self.physics is not None:
             loco = self.physics.place(loco, pose, collided)
         else:
             velocity = jnp.where(collided, velocity * jnp.asarray([0.0, 0.0, 1.0]), velocity)
         return pose, velocity, tilt, loco, collided, fell
 
-    def _collides(self, scene: Scene, xy):
+    @staticmethod
+    def _blockers(scene: Scene):
+        """(centre, half, yaw, valid) of every wall, piece of furniture and solid object."""
         keep = scene.object_valid & scene.object_blocks
         centre = jnp.concatenate([scene.obstacle_pos[:, :2], scene.object_pos[:, :2]])
         half = jnp.concatenate([scene.obstacle_half[:, :2], scene.object_half[:, :2]])
         yaw = jnp.concatenate([scene.obstacle_yaw, scene.object_yaw])
-        valid = jnp.concatenate([scene.obstacle_valid, keep])
+        return centre, half, yaw, jnp.concatenate([scene.obstacle_valid, keep])
+
+    def _collides(self, scene: Scene, xy):
+        centre, half, yaw, valid = self._blockers(scene)
         dist = circle_box_distance(xy, centre, half, yaw, jnp)
         return jnp.any(valid & (dist < self.radius))
+
+    def _slide(self, scene: Scene, start, end):
+        """Where a blocked step from ``start`` to ``end`` ends: its component into the
+        blockers the base would enter is removed; if that still collides, ``start``."""
+        centre, half, yaw, valid = self._blockers(scene)
+        hit = valid & (circle_box_distance(end, centre, half, yaw, jnp) < self.radius)
+        normals = box_normals(start, centre, half, yaw, jnp)  # [N, 2], outward at start
+        step = end - start
+        for _ in range(2):  # a corner between two blockers: remove both inward parts
+            inward = jnp.minimum(normals @ step, 0.0) * hit  # [N]
+            worst = jnp.argmin(inward)
+            step = step - inward[worst] * normals[worst]
+        slid = start + step
+        return jnp.where(self._collides(scene, slid), start, slid)
 
     def _move_objects(self, scene: Scene, step, walked, pose):
         """The moving target walks its path there and back, and waits rather than walk

@@ -118,7 +118,7 @@ class PhysicsBase:
         return state, pose, velocity, tilt, jnp.any(fell)
 
     def place(self, state: EnvState, pose, blocked) -> EnvState:
-        """Undoes a step into an obstacle: the base back at ``pose``'s x, y, at rest in x, y."""
+        """A step into an obstacle: the base moved to ``pose``'s x, y (where it slid to, or back), at rest in x, y."""
         qpos = jnp.where(blocked, state.data.qpos.at[0:2].set(pose[:2]), state.data.qpos)
         qvel = jnp.where(blocked, state.data.qvel.at[0:2].set(0.0), state.data.qvel)
         return state.replace(data=state.data.replace(qpos=qpos, qvel=qvel))

@@ -27,6 +27,20 @@ def circle_box_distance(points, centre, half, yaw, xp=np):
     return xp.sqrt(ex * ex + ey * ey)
 
 
+def box_normals(points, centre, half, yaw, xp=np):
+    """Unit vectors [..., N, 2] from each yawed rectangle's nearest point to points [..., 2]
+    (the outward normal of the surface a point faces; zero inside a rectangle)."""
+    c, s = xp.cos(yaw), xp.sin(yaw)
+    dx = points[..., None, 0] - centre[..., 0]
+    dy = points[..., None, 1] - centre[..., 1]
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    ex = lx - xp.clip(lx, -half[..., 0], half[..., 0])
+    ey = ly - xp.clip(ly, -half[..., 1], half[..., 1])
+    norm = xp.maximum(xp.sqrt(ex * ex + ey * ey), 1e-9)
+    ex, ey = ex / norm, ey / norm
+    return xp.stack([c * ex - s * ey, s * ex + c * ey], -1)
+
+
 class Grid(NamedTuple):
     origin: np.ndarray  # [2]
     shape: tuple[int, int]

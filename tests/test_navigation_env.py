@@ -86,6 +86,21 @@ def test_walls_stop_the_base_and_a_collision_counts_once(kinematic) -> None:
     assert float(state.stats["collisions"]) == 1.0 and np.isfinite(float(state.reward))
 
 
+def test_a_step_that_grazes_a_wall_slides_along_it(kinematic) -> None:
+    env, batch, _, _ = kinematic
+    scene = _single(batch)
+    x1, y_mid = float(scene.bounds[2]), float(scene.bounds[3]) / 2
+    start = jnp.asarray([x1 - env.radius - 0.05, y_mid, np.pi / 4])  # walking north-east into the east wall
+    state = env.reset(scene.replace(start=start), jax.random.PRNGKey(0))
+    forward = nav.NavAction(jnp.asarray([1.0, 0.0, 0.0]), jnp.int32(rules.RUNNING), jnp.int32(0))
+    step = jax.jit(env.step)
+    for _ in range(10):
+        state = step(state, forward)
+    assert float(state.pose[0]) <= x1 - env.radius + 1e-3  # never into the wall
+    assert float(state.pose[1]) > y_mid + 0.2  # but along it, northwards
+    assert float(state.stats["collisions"]) == 1.0
+
+
 def test_full_physics_rollout_on_two_scenes(tmp_path, kinematic) -> None:
     _, batch, _, _ = kinematic
     policy_dir = save_random_policy(tmp_path / "policy", "go2", gain=0.5)
