@@ -75,10 +75,10 @@ def test_cut_fine_tuning_resumes_and_tracks_heldout_accuracy(navigation_run) -> 
     assert [r["loss/reinforcement_weight"] for r in records] == [0.0, 1.0]  # the critic warmed up first
 
 
-def test_best_is_the_highest_validation_success_and_its_params_score_it(navigation_run,
-                                                                       language_run: Path) -> None:
-    """best/ holds the pretrained L2MM or a call's, whichever scored highest on the
-    validation scenes (ties: the earliest), and those params score that again."""
+def test_best_is_the_highest_validation_success_then_spl(navigation_run, language_run: Path) -> None:
+    """best/ holds the pretrained L2MM or a call's, whichever scored highest (success,
+    then SPL) on the validation scenes (ties: the earliest), and those params score
+    that again."""
     from lovon_jax.envs.navigation import make_nav_env
     from lovon_jax.train import finetune
     from lovon_jax.train.pretrain import load_language_run
@@ -93,19 +93,28 @@ def test_best_is_the_highest_validation_success_and_its_params_score_it(navigati
     pretrained_mission = second["heldout_pretrained"]["heldout/mission"]
     eligible = [100 * (pretrained_mission - r["heldout/mission"]) <= config.max_grounding_drop_points
                 for r in records]  # fmt: skip
-    scores = [validate(language.params["l2mm"])] + [
-        r["validation/success"] if ok else -1.0 for r, ok in zip(records, eligible)]
-    assert best["call"] == int(np.argmax(scores)) - 1
-    assert validate(load_language_run(out).params["l2mm"]) == best["validation/success"] == max(scores)
+    def score(figures: dict) -> tuple[float, float]:
+        return figures["validation/success"], figures["validation/spl"]
+
+    scores = [score(validate(language.params["l2mm"]))] + [
+        score(r) if ok else (-1.0, -1.0) for r, ok in zip(records, eligible)]
+    assert best["call"] == scores.index(max(scores)) - 1  # index(): ties go to the earliest
+    assert score(validate(load_language_run(out).params["l2mm"])) == score(best) == max(scores)
 
 
-def test_a_call_replaces_the_best_only_if_higher_and_grounded() -> None:
+def test_a_call_replaces_the_best_only_if_better_and_grounded() -> None:
     from lovon_jax.train.finetune import replaces_best
 
-    best = {"validation/success": 0.5}
-    assert replaces_best(best, {"validation/success": 0.6, "heldout_drop_points": 0.2}, 0.5)
-    assert not replaces_best(best, {"validation/success": 0.5, "heldout_drop_points": 0.0}, 0.5)
-    assert not replaces_best(best, {"validation/success": 0.9, "heldout_drop_points": 0.7}, 0.5)
+    best = {"validation/success": 0.5, "validation/spl": 0.4}
+
+    def candidate(success, spl, drop):
+        return {"validation/success": success, "validation/spl": spl, "heldout_drop_points": drop}
+
+    assert replaces_best(best, candidate(0.6, 0.1, 0.2), 0.5)  # success first
+    assert replaces_best(best, candidate(0.5, 0.45, 0.0), 0.5)  # same success: the better paths
+    assert not replaces_best(best, candidate(0.5, 0.4, 0.0), 0.5)  # a tie keeps the earlier one
+    assert not replaces_best(best, candidate(0.4, 0.9, 0.0), 0.5)
+    assert not replaces_best(best, candidate(0.9, 0.9, 0.7), 0.5)  # grounding lost
 
 
 def test_fine_tuned_run_loads_as_a_language_run(navigation_run, language_run: Path) -> None:

@@ -18,7 +18,7 @@ instruction only); it is carried into the stage's parameters unchanged. After
 every call the synthetic held-out accuracy of the L2MM is measured and logged next
 to the pretrained model's, and so is its success on validation scenes (train split,
 seeds the training pool does not use): the stage's result is the best of the
-pretrained L2MM and every call's, by validation success among those whose grounding
+pretrained L2MM and every call's, by validation success (then SPL) among those whose grounding
 stayed within ``max_grounding_drop_points``, so a fine-tuning that goes wrong falls
 back to what it started from instead of handing on its last parameters.
 
@@ -243,29 +243,40 @@ def scene_pool(config: NavigationConfig, robot: str, language: LanguageRun, num:
 
 
 def make_validation(env: NavEnv, config: NavigationConfig, robot: str, language: LanguageRun):
-    """``success(l2mm_params) -> float``: the share of the validation scenes (train
-    split, ``validation_scenes_per_scenario`` of each scenario, seeds the training pool
-    never uses) the L2MM completes, each played once to its time limit with the
+    """``validate(l2mm_params) -> {"validation/success", "validation/spl"}`` on the
+    validation scenes (train split, ``validation_scenes_per_scenario`` of each scenario,
+    seeds the training pool never uses), each played once to its time limit with the
     deterministic action (predicted motion, argmax states) and a fixed key, so equal
     params score equally."""
     scenes = scene_pool(config, robot, language, config.validation_scenes_per_scenario, VALIDATION_SEED_OFFSET)
     scenes = jax.tree.map(jnp.asarray, scenes)
     keys = jax.random.split(jax.random.PRNGKey(config.scene_seed), int(scenes.num_subgoals.shape[0]))
+    legs = jnp.arange(scenes.shortest_path.shape[1])[None] < scenes.num_subgoals[:, None]
+    shortest = jnp.where(legs, scenes.shortest_path, 0.0).sum(1)
 
     @jax.jit
-    def success(l2mm_params):
+    def figures(l2mm_params):
         policy = make_l2mm_policy(language.models, {"l2mm": l2mm_params, "ioe": language.params["ioe"]})
         final, _ = make_rollout(env, policy, env.config.episode_steps)(scenes, keys)
-        return jnp.mean(episode_success(final).astype(jnp.float32))
+        success = episode_success(final).astype(jnp.float32)
+        taken = jnp.maximum(jnp.maximum(final.stats["path_length"], shortest), 1e-9)
+        return jnp.mean(success), jnp.mean(success * shortest / taken)  # SPL as eval.metrics.spl
 
-    return lambda l2mm_params: float(success(jax.device_get(l2mm_params)))
+    def validate(l2mm_params) -> dict:
+        success, spl = jax.device_get(figures(jax.device_get(l2mm_params)))
+        return {"validation/success": float(success), "validation/spl": float(spl)}
+
+    return validate
 
 
 def replaces_best(best: dict, candidate: dict, max_drop_points: float) -> bool:
-    """Whether a call's figures (``validation/success``, ``heldout_drop_points``) make
-    it the new best: strictly higher validation success, grounding within budget."""
+    """Whether a call's figures (``validation/success``, ``validation/spl``,
+    ``heldout_drop_points``) make it the new best: grounding within budget, and higher
+    validation success, or the same success with a higher SPL (once the pretrained
+    L2MM completes every validation scene, only its paths can get better)."""
+    score = (candidate["validation/success"], candidate.get("validation/spl", 0.0))
     return (candidate["heldout_drop_points"] <= max_drop_points
-            and candidate["validation/success"] > best["validation/success"])  # fmt: skip
+            and score > (best["validation/success"], best.get("validation/spl", 0.0)))  # fmt: skip
 
 
 def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
@@ -279,7 +290,7 @@ def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
         params = checkpoint.load_params(out / "best")["l2mm"]
     call, drop, params = distributed.from_primary(
         (np.int32(record["call"]), np.float32(record["heldout_drop_points"]), params))
-    record = {"call": int(call), "validation/success": validate(params), "heldout_drop_points": float(drop)}
+    record = {"call": int(call), **validate(params), "heldout_drop_points": float(drop)}
     if record["call"] < 0:  # a fresh run: the pretrained L2MM is the best so far
         distributed.run_on_primary(lambda: save_best(out, {"l2mm": params, "ioe": language.params["ioe"]}, record))
     else:  # resumed: best/ is already there; only its record is brought up to date
@@ -365,7 +376,8 @@ def train_navigation(
         validate = make_validation(env, config, robot, language)
         best, best_l2mm = start_best(out, language, validate)
         which = "the pretrained L2MM" if best["call"] < 0 else f"call {best['call'] + 1}"
-        log(f"validation success of the best so far ({which}): {best['validation/success']:.3f}")
+        log(f"validation success of the best so far ({which}): {best['validation/success']:.3f}, "
+            f"SPL {best['validation/spl']:.3f}")
 
     def after_call(s: ppo.TrainingState) -> dict:
         nonlocal best, best_l2mm
@@ -373,16 +385,17 @@ def train_navigation(
         if validate is None:
             return record
         l2mm = jax.device_get(s.params.policy["l2mm"])
-        record["validation/success"] = validate(l2mm)
+        record.update(validate(l2mm))
         candidate = {"call": int(jax.device_get(s.env_steps)) // config.ppo.steps_per_call - 1,
                      "validation/success": record["validation/success"],
+                     "validation/spl": record["validation/spl"],
                      "heldout_drop_points": drop_points(record)}  # fmt: skip
         if replaces_best(best, candidate, config.max_grounding_drop_points):
             best, best_l2mm = candidate, l2mm
             distributed.run_on_primary(
                 lambda: save_best(out, {"l2mm": l2mm, "ioe": language.params["ioe"]}, candidate))
             log(f"call {candidate['call'] + 1}: the best so far (validation success "
-                f"{candidate['validation/success']:.3f})")  # fmt: skip
+                f"{candidate['validation/success']:.3f}, SPL {candidate['validation/spl']:.3f})")  # fmt: skip
         return record
 
     loss = make_loss(networks, config, language, synthetic)

@@ -245,8 +245,9 @@ class NavigationConfig:
         validation_scenes_per_scenario: validation scenes per scenario (train split,
             seeds the training pool does not use; never held-out ones). Before training
             and after every call the L2MM runs them deterministically, and ``best/``
-            keeps the parameters with the highest validation success (the pretrained
-            ones until a call beats them); 0 keeps the last call's parameters.
+            keeps the parameters with the highest validation success, ties broken by
+            SPL (the pretrained ones until a call beats them); 0 keeps the last call's
+            parameters.
         max_grounding_drop_points: a call whose synthetic held-out mission accuracy
             is more than this many points below the pretrained model's is not
             eligible as the best.
