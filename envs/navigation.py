@@ -56,7 +56,7 @@ PERSON_CLEARANCE = 0.45  # m: a walking target keeps this far from the robot's f
 STAT_NAMES = (
     "path_length", "collisions", "falls", "nonfinite", "invalid", "searches", "search_steps",
     "successes", "false_successes", "rearms", "reach_step", "done_step", "tracking_lost",
-    "tracking_length", "tracking_failed", "colliding",
+    "tracking_length", "tracking_failed", "colliding", "running_steps", "speed_error_sum",
 )  # fmt: skip
 
 
@@ -71,6 +71,10 @@ class NavRewardConfig:
         collision: per collision (a step into a wall, furniture or an object).
         fall: per fall (physics mode).
         false_success: per declared success the true box does not support.
+        speed: per second, per m/s the forward command differs from the instruction's
+            speed in a running step (input state running, as the rules label motion). The instructed speed is the user's,
+            and without this term the time reward and the discount teach a fine-tuned
+            L2MM to walk faster than it was told (8-14 % at the median, measured).
     """
 
     progress: float = 1.0
@@ -79,6 +83,7 @@ class NavRewardConfig:
     collision: float = -1.0
     fall: float = -10.0
     false_success: float = -2.0
+    speed: float = -5.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -302,7 +307,10 @@ class NavEnv:
         pose, velocity, tilt, loco, collided, fell = self._move(state, command)
         scene, walked = self._move_objects(scene, state.step + 1, state.walked, pose)
         next_obs = self._observe(scene, executor, cls, box)
-        stats, reward = self._account(state, events, executor, goal_view, pose, collided, fell, k)
+        running = obs["mission_in"] == rules.RUNNING  # the motion label follows the input state
+        speed_error = jnp.where(running, jnp.abs(command[0] - scene.speed_c[k] / 100.0), 0.0)
+        stats, reward = self._account(state, events, executor, goal_view, pose, collided, fell, k,
+                                      running, speed_error)  # fmt: skip
         terminated = fell
         truncated = (state.step + 1 >= c.episode_steps) & ~terminated
         return state.replace(
@@ -447,7 +455,7 @@ class NavEnv:
         }  # fmt: skip
 
     def _account(self, state: NavState, events: ex.StepEvents, executor: ex.ExecutorState, view: GoalView,
-                 pose, collided, fell, k):  # fmt: skip
+                 pose, collided, fell, k, running, speed_error):  # fmt: skip
         """This step's counters and reward."""
         c, r = self.config, self.config.rewards
         stats = dict(state.stats)
@@ -472,10 +480,13 @@ class NavEnv:
         stats["tracking_lost"], stats["tracking_failed"] = lost, f(failed)
         stats["tracking_length"] += f(~failed)
         stats["colliding"] = f(collided)
+        stats["running_steps"] += f(running)
+        stats["speed_error_sum"] += speed_error
         goal = state.scene.goal_object[k]
         progress = view.distance - jnp.linalg.norm(state.scene.object_pos[goal, :2] - pose[:2])
         reward = (r.progress * progress + r.success * f(good) + r.time * c.control_dt
-                  + r.collision * f(collided) + r.fall * f(fell) + r.false_success * f(bad))  # fmt: skip
+                  + r.collision * f(collided) + r.fall * f(fell) + r.false_success * f(bad)
+                  + r.speed * speed_error * c.control_dt)  # fmt: skip
         return stats, reward
 
 

@@ -60,7 +60,8 @@ def navigation_metrics(episodes: dict[str, np.ndarray], control_dt: float) -> di
         ``success_rate``, ``success_ci95``, ``spl``, ``time_to_reach_s`` (mean over
         successful episodes of the time the task was complete; None without one),
         ``n_searches`` and ``search_time_s`` (per sub-goal, means over episodes),
-        ``collisions_per_episode``, ``falls_per_episode``, and a few more.
+        ``collisions_per_episode``, ``falls_per_episode``, ``speed_error_mps`` (mean
+        |forward command - the instruction's speed| while running), and a few more.
     """
     success = np.asarray(episodes["success"], bool)
     n = int(success.size)
@@ -80,4 +81,6 @@ def navigation_metrics(episodes: dict[str, np.ndarray], control_dt: float) -> di
         "nonfinite_commands": int(np.sum(episodes["nonfinite"])),
         "false_successes": int(np.sum(episodes["false_successes"])),
         "path_length_m": float(np.mean(episodes["path_length"])),
+        # mean |forward command - instructed speed| over the steps the policy said running
+        "speed_error_mps": float(np.sum(episodes["speed_error_sum"]) / max(float(np.sum(episodes["running_steps"])), 1.0)),
     }

@@ -39,6 +39,7 @@ def navigation_markdown(results: dict) -> str:
         f"| false successes (declared, not true) | {results['false_successes']} |",
         f"| non-finite commands | {results['nonfinite_commands']} |",
         f"| path length per episode (m) | {_cell(results['path_length_m'], 2)} |",
+        f"| forward speed off the instruction's, while running (m/s) | {_cell(results.get('speed_error_mps'), 3)} |",
     ]  # fmt: skip
     if results.get("ioe_accuracy") is not None:
         lines.append(f"| IOE accuracy on the instructions | {results['ioe_accuracy']:.3f} |")

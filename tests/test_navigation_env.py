@@ -47,6 +47,23 @@ def test_the_rule_teacher_finds_targets_in_a_short_kinematic_rollout(kinematic) 
     assert np.asarray(final.stats["searches"])[success].min() >= 1  # every task starts with a search
 
 
+def test_running_off_the_instructed_speed_costs_reward(kinematic) -> None:
+    env, batch, final, _ = kinematic
+    # the rule teacher walks at the instruction's speed: no error while running
+    assert float(np.sum(final.stats["running_steps"])) > 0
+    np.testing.assert_allclose(np.asarray(final.stats["speed_error_sum"]), 0.0, atol=1e-5)
+    scene = _single(batch)
+    free = nav.make_nav_env("go2", nav.NavConfig(rewards=nav.NavRewardConfig(speed=0.0)))
+    state = env.reset(scene, jax.random.PRNGKey(0))
+    state = state.replace(obs={**state.obs, "mission_in": jnp.int32(rules.RUNNING)})  # a running step
+    fast = float(scene.speed_c[0]) / 100 + 0.2
+    action = nav.NavAction(jnp.asarray([fast, 0.0, 0.0]), jnp.int32(rules.RUNNING), jnp.int32(0))
+    charged, uncharged = jax.jit(env.step)(state, action), jax.jit(free.step)(state, action)
+    assert float(charged.stats["speed_error_sum"]) == pytest.approx(0.2, abs=1e-5)
+    expected = env.config.rewards.speed * 0.2 * env.config.control_dt
+    assert float(charged.reward - uncharged.reward) == pytest.approx(expected, abs=1e-5)
+
+
 def test_the_first_observation_is_a_new_mission(kinematic) -> None:
     env, batch, _, _ = kinematic
     state = env.reset(jax.tree.map(lambda x: jnp.asarray(x[0]), batch), jax.random.PRNGKey(1))
