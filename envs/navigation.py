@@ -72,9 +72,9 @@ class NavRewardConfig:
         fall: per fall (physics mode).
         false_success: per declared success the true box does not support.
         speed: per second, per m/s the forward command differs from the instruction's
-            speed in a running step (input state running, as the rules label motion). The instructed speed is the user's,
-            and without this term the time reward and the discount teach a fine-tuned
-            L2MM to walk faster than it was told (8-14 % at the median, measured).
+            speed in a running step (input state running, as the rules label motion).
+            The instructed speed is the user's; without this term the time reward and
+            the discount taught fine-tuned L2MMs to walk 8-14 % faster than told.
     """
 
     progress: float = 1.0

@@ -81,6 +81,6 @@ def navigation_metrics(episodes: dict[str, np.ndarray], control_dt: float) -> di
         "nonfinite_commands": int(np.sum(episodes["nonfinite"])),
         "false_successes": int(np.sum(episodes["false_successes"])),
         "path_length_m": float(np.mean(episodes["path_length"])),
-        # mean |forward command - instructed speed| over the steps the policy said running
-        "speed_error_mps": float(np.sum(episodes["speed_error_sum"]) / max(float(np.sum(episodes["running_steps"])), 1.0)),
+        "speed_error_mps": float(np.sum(episodes["speed_error_sum"])
+                                 / max(float(np.sum(episodes["running_steps"])), 1.0)),  # per running step
     }
