@@ -477,6 +477,12 @@ def generate_scenes(robot: str, split: str, scenario: str, num: int, seed: int, 
     return stack([p[0] for p in pairs]), [p[1] for p in pairs]
 
 
+def task_shortest_path(scene: Scene) -> np.ndarray:
+    """[...] the shortest path of a scene's whole task: its sub-goals' legs summed (m)."""
+    legs = np.arange(scene.shortest_path.shape[-1]) < np.asarray(scene.num_subgoals)[..., None]
+    return np.where(legs, scene.shortest_path, 0.0).sum(-1)
+
+
 def stack(scenes: list[Scene]) -> Scene:
     return Scene(*(np.stack([np.asarray(x) for x in xs]) for xs in zip(*scenes)))
 

@@ -16,12 +16,18 @@ from .scenes_layout import stacked_overlap
 if TYPE_CHECKING:
     from .scenes import Scene, SceneConfig
 
-def circle_box_distance(points, centre, half, yaw, xp=np):
-    """Planar distance from points [..., 2] to yawed rectangles [..., N] (0 inside)."""
+
+def _in_box_frames(points, centre, yaw, xp):
+    """Points [..., 2] in each yawed rectangle's own frame: (lx, ly) [..., N], cos, sin."""
     c, s = xp.cos(yaw), xp.sin(yaw)
     dx = points[..., None, 0] - centre[..., 0]
     dy = points[..., None, 1] - centre[..., 1]
-    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    return c * dx + s * dy, -s * dx + c * dy, c, s
+
+
+def circle_box_distance(points, centre, half, yaw, xp=np):
+    """Planar distance from points [..., 2] to yawed rectangles [..., N] (0 inside)."""
+    lx, ly, _, _ = _in_box_frames(points, centre, yaw, xp)
     ex = xp.maximum(xp.abs(lx) - half[..., 0], 0.0)
     ey = xp.maximum(xp.abs(ly) - half[..., 1], 0.0)
     return xp.sqrt(ex * ex + ey * ey)
@@ -30,10 +36,7 @@ def circle_box_distance(points, centre, half, yaw, xp=np):
 def box_normals(points, centre, half, yaw, xp=np):
     """Unit vectors [..., N, 2] from each yawed rectangle's nearest point to points [..., 2]
     (the outward normal of the surface a point faces; zero inside a rectangle)."""
-    c, s = xp.cos(yaw), xp.sin(yaw)
-    dx = points[..., None, 0] - centre[..., 0]
-    dy = points[..., None, 1] - centre[..., 1]
-    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    lx, ly, c, s = _in_box_frames(points, centre, yaw, xp)
     ex = lx - xp.clip(lx, -half[..., 0], half[..., 0])
     ey = ly - xp.clip(ly, -half[..., 1], half[..., 1])
     norm = xp.maximum(xp.sqrt(ex * ex + ey * ey), 1e-9)

@@ -138,15 +138,16 @@ def run_episodes(choice: PolicyChoice, robot: str, split: str, scenario: str, ep
 
 
 def per_episode(outcome: dict) -> dict[str, np.ndarray]:
+    from lovon_jax.envs.scenes import task_shortest_path
+
     final, scenes = outcome["final"], outcome["scenes"]
-    k = scenes.shortest_path.shape[1]
-    legs = np.arange(k)[None] < scenes.num_subgoals[:, None]
     arrays = {name: np.asarray(v) for name, v in final.stats.items()}
     arrays["success"] = outcome["success"]
     arrays["num_subgoals"] = np.asarray(scenes.num_subgoals)
-    arrays["shortest_path"] = np.where(legs, scenes.shortest_path, 0.0).sum(1)
+    arrays["shortest_path"] = task_shortest_path(scenes)
+    n = len(arrays["num_subgoals"])
     arrays["start_distance"] = np.linalg.norm(
-        scenes.object_pos[np.arange(len(legs)), scenes.goal_object[:, 0], :2] - scenes.start[:, :2], axis=1)
+        scenes.object_pos[np.arange(n), scenes.goal_object[:, 0], :2] - scenes.start[:, :2], axis=1)
     return arrays
 
 

@@ -52,6 +52,7 @@ from lovon_jax.envs.navigation import (
     make_nav_env,
 )
 from lovon_jax.envs.navigation_rollout import make_rollout
+from lovon_jax.eval.metrics import spl
 
 from lovon_jax import config as config_lib
 from lovon_jax.models.language import l2mm_forward
@@ -249,22 +250,20 @@ def make_validation(env: NavEnv, config: NavigationConfig, robot: str, language:
     deterministic action (predicted motion, argmax states) and a fixed key, so equal
     params score equally."""
     scenes = scene_pool(config, robot, language, config.validation_scenes_per_scenario, VALIDATION_SEED_OFFSET)
+    shortest = scenes_lib.task_shortest_path(scenes)
     scenes = jax.tree.map(jnp.asarray, scenes)
     keys = jax.random.split(jax.random.PRNGKey(config.scene_seed), int(scenes.num_subgoals.shape[0]))
-    legs = jnp.arange(scenes.shortest_path.shape[1])[None] < scenes.num_subgoals[:, None]
-    shortest = jnp.where(legs, scenes.shortest_path, 0.0).sum(1)
 
     @jax.jit
-    def figures(l2mm_params):
+    def outcome(l2mm_params):
         policy = make_l2mm_policy(language.models, {"l2mm": l2mm_params, "ioe": language.params["ioe"]})
         final, _ = make_rollout(env, policy, env.config.episode_steps)(scenes, keys)
-        success = episode_success(final).astype(jnp.float32)
-        taken = jnp.maximum(jnp.maximum(final.stats["path_length"], shortest), 1e-9)
-        return jnp.mean(success), jnp.mean(success * shortest / taken)  # SPL as eval.metrics.spl
+        return episode_success(final), final.stats["path_length"]
 
     def validate(l2mm_params) -> dict:
-        success, spl = jax.device_get(figures(jax.device_get(l2mm_params)))
-        return {"validation/success": float(success), "validation/spl": float(spl)}
+        success, taken = jax.device_get(outcome(jax.device_get(l2mm_params)))
+        return {"validation/success": float(np.mean(success)),
+                "validation/spl": spl(success, shortest, taken)}
 
     return validate
 
@@ -274,9 +273,10 @@ def replaces_best(best: dict, candidate: dict, max_drop_points: float) -> bool:
     ``heldout_drop_points``) make it the new best: grounding within budget, and higher
     validation success, or the same success with a higher SPL (once the pretrained
     L2MM completes every validation scene, only its paths can get better)."""
-    score = (candidate["validation/success"], candidate.get("validation/spl", 0.0))
-    return (candidate["heldout_drop_points"] <= max_drop_points
-            and score > (best["validation/success"], best.get("validation/spl", 0.0)))  # fmt: skip
+    def score(figures: dict) -> tuple[float, float]:
+        return figures["validation/success"], figures["validation/spl"]
+
+    return candidate["heldout_drop_points"] <= max_drop_points and score(candidate) > score(best)
 
 
 def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
