@@ -15,7 +15,9 @@ Layout of ``--out``: ``<arm>/seed<N>/finetune/`` (the fine-tuning run),
 ``<arm>/seed<N>/<scenario>/results.json``, and at the end ``ablation.json``,
 ``ablation.md``, ``success_rate.png``, ``spl.png``, ``time_to_reach.png``. Work whose
 output exists is skipped and a cut fine-tune resumes from its checkpoint, so the
-same command resumes a cut run.
+same command resumes a cut run. ``--merge ablation.json`` adds the seeds of an earlier
+invocation (same language run, preset, episodes and overrides) whose runs are no longer
+on disk, from that file's per-seed figures.
 """
 
 from __future__ import annotations
@@ -289,7 +291,35 @@ def run(args: argparse.Namespace) -> dict:
                     _log(f"eval {arm} seed {seed} {scenario}: success {r['success_rate']:.2f}, "
                          f"SPL {r['spl']:.2f} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
                 results[arm][seed][scenario] = json.loads((target / "results.json").read_text())
-    return write_summary(out, results, training, vars(args), time.perf_counter() - started)
+    meta = vars(args)
+    for path in args.merge:
+        merge_seeds(results, training, json.loads(Path(path).read_text()), meta, path)
+    meta = {**meta, "seeds": sorted(results["pretrained"])}
+    return write_summary(out, results, training, meta, time.perf_counter() - started)
+
+
+MERGE_KEYS = ("language", "preset", "episodes", "set")
+
+
+def merge_seeds(results: dict, training: dict, earlier: dict, meta: dict, source: str) -> None:
+    """Adds an earlier ablation.json's seeds that this invocation did not run (in place).
+
+    Raises:
+        ValueError: the earlier run differs in language run, preset, episodes or
+            overrides, so its seeds are not the same experiment.
+    """
+    theirs = earlier["meta"]
+    for key in MERGE_KEYS:
+        if str(theirs.get(key)) != str(meta.get(key)):
+            raise ValueError(f"--merge {source}: its {key} is {theirs.get(key)!r}, this run's {meta.get(key)!r}; "
+                             "only the same experiment's seeds can be merged")  # fmt: skip
+    for arm, seeds in earlier["per_seed"].items():
+        for seed, per in seeds.items():
+            if int(seed) not in results.setdefault(arm, {}):
+                results[arm][int(seed)] = per
+    for arm, seeds in earlier.get("training_per_seed", {}).items():
+        for seed, record in seeds.items():
+            training.setdefault(arm, {}).setdefault(int(seed), record)
 
 
 def write_summary(out: Path, results: dict, training: dict, meta: dict, wall_s: float) -> dict:
@@ -323,6 +353,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--preset", default="cpu", help="the navigation preset (nav.kinematic is set true)")
     parser.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
     parser.add_argument("--set", action="append", default=[], help="override of the navigation config")
+    parser.add_argument("--merge", action="append", default=[], metavar="ABLATION_JSON",
+                        help="add the seeds of an earlier invocation of the same experiment")
     args = parser.parse_args(argv)
     record = run(args)
     print((Path(args.out) / "ablation.md").read_text())

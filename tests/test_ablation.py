@@ -112,3 +112,20 @@ def test_training_record_counts_steps_and_updates(tmp_path: Path) -> None:
                                  ablation.summarize_training({"hybrid": {0: record}}), 0.9975,
                                  {"preset": "cpu", "robot": "go2", "seeds": [0], "episodes": 10})  # fmt: skip
     assert "| static | hybrid | 0.800 [" in markdown and "| hybrid | 102,400 | 400 |" in markdown
+
+
+def test_merge_adds_an_earlier_invocations_seeds_of_the_same_experiment() -> None:
+    meta = {"language": "runs/lang", "preset": "cpu", "episodes": 10, "set": []}
+    earlier = {"meta": {**meta, "seeds": [0]},
+               "per_seed": {"pretrained": {"0": {"static": _result("static", 1.0, 0.9, 10.0)}},
+                            "hybrid": {"0": {"static": _result("static", 0.8, 0.6, 11.0)}}},
+               "training_per_seed": {"hybrid": {"0": {"env_steps": 100}}}}  # fmt: skip
+    results = {"pretrained": {1: {"static": _result("static", 0.9, 0.8, 10.0)}},
+               "hybrid": {1: {"static": _result("static", 0.7, 0.5, 12.0)}}}  # fmt: skip
+    training = {"hybrid": {1: {"env_steps": 100}}}
+    ablation.merge_seeds(results, training, earlier, meta, "earlier.json")
+    assert sorted(results["hybrid"]) == [0, 1] and sorted(training["hybrid"]) == [0, 1]
+    diff = ablation.paired_differences(results, "hybrid")["static"]["success_rate"]
+    assert diff["n"] == 2 and diff["mean"] == pytest.approx(-0.2)
+    with pytest.raises(ValueError, match="its episodes is 10, this run's 100"):
+        ablation.merge_seeds(results, training, earlier, {**meta, "episodes": 100}, "earlier.json")
