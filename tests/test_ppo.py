@@ -129,6 +129,28 @@ def test_config_sizes_are_checked() -> None:
         ppo.PPOConfig(num_envs=10, num_minibatches=4).check(1)
     with pytest.raises(ConfigError, match="2 devices"):
         ppo.PPOConfig(num_envs=9, num_minibatches=3).check(2)
+    with pytest.raises(ConfigError, match="learning_rate_warmup"):
+        ppo.PPOConfig(learning_rate_warmup=1.5).check(1)
+
+
+def test_learning_rate_warmup_starts_the_steps_at_zero() -> None:
+    """With warm-up the first Adam step is 0 and the rate reaches its value after the
+    given share of the run's SGD steps (here 2 calls x 1 x 2 x 2 = 8 steps, half: 4)."""
+    config = ppo.PPOConfig(num_envs=4, unroll_length=1, num_minibatches=2, num_updates_per_batch=2,
+                           iterations_per_call=1, num_timesteps=8, learning_rate=0.1,
+                           learning_rate_warmup=0.5, max_grad_norm=1e9)  # fmt: skip
+    assert config.sgd_steps == 8
+    optimizer = ppo.make_optimizer(config)
+    params = {"w": jnp.zeros(())}
+    state = optimizer.init(params)
+    moves = []
+    for _ in range(6):
+        updates, state = optimizer.update({"w": jnp.ones(())}, state)
+        moves.append(float(-updates["w"]))
+    np.testing.assert_allclose(moves, [0.0, 0.025, 0.05, 0.075, 0.1, 0.1], rtol=1e-4)
+    plain = ppo.make_optimizer(ppo.PPOConfig(learning_rate=0.1, max_grad_norm=1e9))
+    updates, _ = plain.update({"w": jnp.ones(())}, plain.init(params))
+    assert float(-updates["w"]) == pytest.approx(0.1, rel=1e-4)
 
 
 TWO_DEVICE_SCRIPT = """

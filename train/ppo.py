@@ -58,6 +58,11 @@ class PPOConfig:
         num_minibatches: minibatches per SGD pass (num_envs must divide by it).
         num_updates_per_batch: SGD passes over each iteration's data.
         learning_rate: Adam's learning rate.
+        learning_rate_warmup: share of the run's SGD steps over which the rate
+            rises linearly from 0 to ``learning_rate``. Fine-tuning a converged
+            model needs it: Adam's first steps move every parameter by about the
+            rate whatever the size of its gradient, which knocks the model off its
+            optimum before the moment estimates settle.
         entropy_cost: weight of the entropy bonus.
         discounting: the discount γ.
         gae_lambda: GAE's λ.
@@ -78,6 +83,7 @@ class PPOConfig:
     num_minibatches: int = 32
     num_updates_per_batch: int = 4
     learning_rate: float = 3e-4
+    learning_rate_warmup: float = 0.0
     entropy_cost: float = 1e-2
     discounting: float = 0.97
     gae_lambda: float = 0.95
@@ -100,6 +106,11 @@ class PPOConfig:
         return self.steps_per_iteration * self.iterations_per_call
 
     @property
+    def sgd_steps(self) -> int:
+        """SGD steps of the whole run."""
+        return self.num_calls * self.iterations_per_call * self.num_minibatches * self.num_updates_per_batch
+
+    @property
     def num_calls(self) -> int:
         return max(1, -(-self.num_timesteps // self.steps_per_call))
 
@@ -117,6 +128,8 @@ class PPOConfig:
         for name in ("unroll_length", "num_updates_per_batch", "iterations_per_call"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"ppo.{name} must be at least 1")
+        if not 0.0 <= self.learning_rate_warmup <= 1.0:
+            raise ConfigError(f"ppo.learning_rate_warmup is a share of the run, in [0, 1]; got {self.learning_rate_warmup}")
 
 
 class EnvFunctions(NamedTuple):
@@ -165,10 +178,11 @@ class Transition(NamedTuple):
 
 
 def make_optimizer(config: PPOConfig) -> optax.GradientTransformation:
-    return optax.chain(
-        optax.clip_by_global_norm(config.max_grad_norm),
-        optax.adam(config.learning_rate),
-    )
+    rate = config.learning_rate
+    warmup = round(config.learning_rate_warmup * config.sgd_steps)
+    if warmup > 0:  # the step count lives in the optimiser state: a resumed run goes on where it was
+        rate = optax.linear_schedule(0.0, config.learning_rate, warmup)
+    return optax.chain(optax.clip_by_global_norm(config.max_grad_norm), optax.adam(rate))
 
 
 def make_networks(

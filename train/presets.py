@@ -227,7 +227,9 @@ class NavigationConfig:
         scenes_per_scenario: training scenes per scenario (train split).
         scene_seed: their seed.
         ppo: PPO's hyper-parameters (the policy is the L2MM; value_hidden sizes
-            the critic MLP on privileged features; policy_hidden is unused).
+            the critic MLP on privileged features; policy_hidden is unused). The rate
+            warms up over the first 30 % of SGD steps: without it Adam's first steps
+            raised the imitation MSE 4x above the pretrained model's (docs/finetune.md).
         beta: weight of the motion MSE in the supervised terms (as pretraining).
         reinforcement_weight: weight of the PPO term (0 = imitation only, the
             ablation's arm; the value function is still fitted).
@@ -259,7 +261,7 @@ class NavigationConfig:
     scenes_per_scenario: int = 256
     scene_seed: int = 0
     ppo: PPOConfig = PPOConfig(num_envs=2048, unroll_length=32, num_minibatches=16,
-                               learning_rate=1e-4, entropy_cost=1e-3, discounting=0.99,
+                               learning_rate=1e-4, learning_rate_warmup=0.3, entropy_cost=1e-3, discounting=0.99,
                                normalize_observations=False, num_timesteps=20_000_000,
                                iterations_per_call=5, value_hidden=(256, 256))  # fmt: skip
     beta: float = 10.0
@@ -289,7 +291,7 @@ NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
     "cpu": NavigationConfig(
         nav=NavConfig(kinematic=True), scenes_per_scenario=32,
         ppo=PPOConfig(num_envs=64, unroll_length=32, num_minibatches=4, num_updates_per_batch=2,
-                      learning_rate=3e-4, entropy_cost=1e-3, discounting=0.99,
+                      learning_rate=3e-4, learning_rate_warmup=0.3, entropy_cost=1e-3, discounting=0.99,
                       normalize_observations=False, num_timesteps=100_000, iterations_per_call=5,
                       value_hidden=(64, 64)),  # the L2MM's SGD dominates on a CPU: ~7 s per iteration
         grounding_batch=64, grounding_samples=20_000, heldout_samples=2_000,
