@@ -232,8 +232,9 @@ def plot(table: dict, out: Path) -> list[str]:
                 lo, hi = table[arm][scenario]["success_wilson95"] if name == "success_rate" else (cell["min"], cell["max"])
                 xs.append(j + (i - (len(arms) - 1) / 2) * width)
                 ys.append(cell["mean"])
-                low.append(cell["mean"] - lo)
-                high.append(hi - cell["mean"])
+                # equal seeds: the mean can round a hair past min or max, and matplotlib refuses a negative bar
+                low.append(max(0.0, cell["mean"] - lo))
+                high.append(max(0.0, hi - cell["mean"]))
             ax.bar(xs, ys, width, yerr=[low, high], capsize=3, label=arm)
         ax.set_xticks(range(len(SCENARIOS)), SCENARIOS)
         ax.set_ylabel(label)
