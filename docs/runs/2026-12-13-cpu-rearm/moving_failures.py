@@ -33,9 +33,8 @@ gspeed = np.linalg.norm(np.diff(goal[..., :2], axis=0), axis=-1) / c.control_dt
 rspeed = np.linalg.norm(tr["velocity"][..., :2], axis=-1)
 causes = {}
 for i in np.where(failed)[0]:
-    L = int(arr["tracking_length"][i])  # steps tracked before failure; the run began at L+1-lost_steps
+    L = int(arr["tracking_length"][i])  # steps until the failure was declared (the lost run included)
     start = max(L - c.tracking_lost_steps + 1, 0)  # the fatal run's first step
-    # the fatal run of 50 out-of-sector steps ends at step L + 50 - 1 roughly; look at its start
     s = min(start, len(dist) - 1)
     m = tr["mission"][s, i]
     if dist[s, i] > c.tracking_range: cause = "range"
