@@ -123,7 +123,8 @@ def cmd_train_pipeline(args) -> int:
         raise UsageError(f"unknown preset {args.pipeline_preset!r}: choose one of {', '.join(PRESET_NAMES)}")
     load_spec(args.pipeline_robot)
     config = apply_overrides(pipeline_preset(args.pipeline_preset, args.pipeline_robot), args.pipeline_set)
-    run_pipeline(config, args.pipeline_robot, args.pipeline_out)
+    max_seconds = None if args.pipeline_max_minutes is None else 60.0 * args.pipeline_max_minutes
+    run_pipeline(config, args.pipeline_robot, args.pipeline_out, max_seconds=max_seconds)
     return 0
 
 
@@ -333,6 +334,9 @@ def build_parser() -> argparse.ArgumentParser:
     pipeline.add_argument("--preset", dest="pipeline_preset", help="test, cpu, gpu or paper")
     pipeline.add_argument("--robot", dest="pipeline_robot", help="go2, b2 or h1_2")
     pipeline.add_argument("--out", dest="pipeline_out", metavar="RUN_DIR")
+    pipeline.add_argument("--max-minutes", dest="pipeline_max_minutes", type=float,
+                          help="cut the training stages and the eval after this long (checkpointed); "
+                               "the same command goes on from there")  # fmt: skip
     pipeline.add_argument("--set", dest="pipeline_set", action="append", default=[], metavar="FIELD=VALUE",
                           help="override a field, e.g. --set language.optim.epochs=1 --set eval.episodes=20")  # fmt: skip
     pipeline.set_defaults(handler=cmd_train_pipeline)

@@ -59,3 +59,29 @@ def test_bad_pipeline_input(tmp_path: Path, capsys) -> None:
     assert cli.main(["train", "--preset", "test", "--robot", "go2", "--out", str(tmp_path / "x"),
                      "--set", "eval.scenarios=static,flying"]) == 2  # fmt: skip
     assert "flying" in capsys.readouterr().err
+
+
+def test_a_stage_cut_by_the_time_limit_is_not_done(tmp_path: Path) -> None:
+    from lovon_jax.train.pipeline import _done
+
+    (tmp_path / "summary.json").write_text(json.dumps({"finished": False, "env_steps": 16}))
+    assert not _done(tmp_path)
+    (tmp_path / "summary.json").write_text(json.dumps({"finished": True}))
+    assert _done(tmp_path)
+
+
+def test_max_minutes_cuts_the_eval_and_the_next_run_goes_on(pipeline_dir: Path, tmp_path: Path, capsys) -> None:
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(pipeline_dir, run)
+    shutil.rmtree(run / "eval" / "moving")
+    (run / "eval" / "summary.json").unlink()
+    (run / "summary.json").unlink()
+    command = ["train", "--preset", "test", "--robot", "go2", "--out", str(run)]
+    assert cli.main(command + ["--max-minutes", "0"]) == 0
+    assert "[eval] cut by the time limit" in capsys.readouterr().err
+    assert not (run / "eval" / "moving").exists() and not (run / "summary.json").exists()
+    assert cli.main(command) == 0  # no limit: the missing scenario runs, the rest is skipped
+    assert (run / "eval" / "moving" / "results.json").exists()
+    assert json.loads((run / "summary.json").read_text())["finished"] is True

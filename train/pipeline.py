@@ -110,16 +110,18 @@ def pipeline_preset(name: str, robot: str) -> PipelineConfig:
 
 
 def _done(path: Path) -> bool:
-    return (path / "summary.json").exists()
+    """The stage wrote its summary and was not cut by a time limit."""
+    path = path / "summary.json"
+    return path.exists() and json.loads(path.read_text()).get("finished", True) is not False
 
 
-def _locomotion_stage(config: PipelineConfig, robot: str, out: Path, log) -> dict:
+def _locomotion_stage(config: PipelineConfig, robot: str, out: Path, log, max_seconds: float | None) -> dict:
     from lovon_jax.runtime.locomotion_policy import load_policy
 
     from .locomotion import train_locomotion
 
     if config.locomotion_source == "train":
-        return train_locomotion(config.locomotion, robot, out)
+        return train_locomotion(config.locomotion, robot, out, max_seconds=max_seconds)
     shipped = robots.robot_dir(robot) / "policy"
     policy = load_policy(shipped)  # checks the files' checksum and version
     out.mkdir(parents=True, exist_ok=True)
@@ -134,21 +136,24 @@ def _locomotion_stage(config: PipelineConfig, robot: str, out: Path, log) -> dic
     return summary
 
 
-def _eval_stage(config: PipelineEvalConfig, robot: str, run_dir: Path, out: Path) -> dict:
+def _eval_stage(config: PipelineEvalConfig, robot: str, run_dir: Path, out: Path, seconds_left) -> None:
+    """Evaluates the scenarios not done yet, until ``seconds_left()`` runs out (then
+    ``summary.json`` is not written and the next run goes on from the next scenario)."""
     from lovon_jax.eval.navigation import NavEvalConfig, evaluate_navigation
 
     results = {}
     for scenario in config.scenarios:
         target = out / scenario
         if not (target / "results.json").exists():
+            left = seconds_left()
+            if left is not None and left <= 0:
+                return
             evaluate_navigation(str(run_dir / "navigation"), robot, "heldout", scenario,
                                 config.episodes, config.kinematic, config.seed, target,
                                 run_dir / "locomotion" / "policy",
                                 NavEvalConfig(video=config.video))  # fmt: skip
         results[scenario] = json.loads((target / "results.json").read_text())
-    summary = {"stage": "eval", "scenarios": results}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    return summary
+    (out / "summary.json").write_text(json.dumps({"stage": "eval", "scenarios": results}, indent=2))
 
 
 def summary_table(stages: dict, eval_summary: dict, run_dir: Path) -> str:
@@ -166,8 +171,18 @@ def summary_table(stages: dict, eval_summary: dict, run_dir: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progress: bool = True) -> dict:
-    """Runs every stage that has not finished; returns the summary (also on disk)."""
+def run_pipeline(
+    config: PipelineConfig, robot: str, run_dir: str | Path, progress: bool = True, max_seconds: float | None = None
+) -> dict:
+    """Runs every stage that has not finished; returns the summary (also on disk).
+
+    With ``max_seconds`` the training stages (locomotion when trained, navigation)
+    stop at their first checkpoint past the limit and the evaluation between two
+    scenarios; the pipeline then returns ``{"finished": False, "cut_at": STAGE}``
+    and the same call goes on from there (for commands of a fixed length, such as a
+    GPU machine's 10 minutes). The language stage is not cut: it resumes from its
+    last checkpoint when killed.
+    """
     import jax
 
     from lovon_jax import dataset
@@ -185,15 +200,27 @@ def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progre
     alone(lambda: checkpoint.claim_run_dir(run_dir, record, "robot or config"))
     local_devices = jax.local_devices() if distributed.process_count() > 1 else None
     stages: dict[str, tuple[float, str]] = {}
+    deadline = None if max_seconds is None else time.perf_counter() + max_seconds
 
-    def stage(name: str, done: bool, work, note, every_process: bool = False) -> None:
+    def seconds_left() -> float | None:
+        return None if deadline is None else deadline - time.perf_counter()
+
+    def stage(name: str, done, work, note, every_process: bool = False) -> bool:
+        """Runs one stage unless ``done()``; False when it is still not done after (cut)."""
         started = time.perf_counter()
-        if distributed.share_from_primary(bool(done)):
+        if distributed.share_from_primary(bool(done())):
             log(f"[{name}] done before, skipped")
         else:
             log(f"[{name}] running")
             work() if every_process else alone(work)
+            if not distributed.share_from_primary(bool(done())):
+                log(f"[{name}] cut by the time limit: run the same command again to go on")
+                return False
         stages[name] = (time.perf_counter() - started, note())
+        return True
+
+    def cut(name: str) -> dict:
+        return {"stage": "pipeline", "robot": robot, "finished": False, "cut_at": name}
 
     data = config.language.data
     data_dir = run_dir / "data"
@@ -203,38 +230,37 @@ def run_pipeline(config: PipelineConfig, robot: str, run_dir: str | Path, progre
         columns = dataset.generate(vocab, data.num_samples, data.seed, "train", data.generator, progress)
         dataset.write_columns(columns, data_dir, vocab, {"seed": data.seed, "split": "train"})
 
-    stage("data", (data_dir / "meta.json").exists(), make_data, lambda: f"{data.num_samples:,} samples")
+    stage("data", (data_dir / "meta.json").exists, make_data, lambda: f"{data.num_samples:,} samples")
     language_dir = run_dir / "language"
-    stage("language", _done(language_dir), lambda: train_language(config.language, language_dir, str(data_dir), progress, local_devices),
+    stage("language", lambda: _done(language_dir), lambda: train_language(config.language, language_dir, str(data_dir), progress, local_devices),
           lambda: _note(language_dir, lambda s: f"val mission {s['final_val'].get('val/acc/mission', 0):.4f}"))  # fmt: skip
     locomotion_dir = run_dir / "locomotion"
-    stage("locomotion", _done(locomotion_dir), lambda: _locomotion_stage(config, robot, locomotion_dir, log),
-          lambda: _note(locomotion_dir, lambda s: s.get("source", f"{s.get('env_steps', 0):,} env steps")),
-          every_process=config.locomotion_source == "train")  # fmt: skip
+    if not stage("locomotion", lambda: _done(locomotion_dir),
+                 lambda: _locomotion_stage(config, robot, locomotion_dir, log, seconds_left()),
+                 lambda: _note(locomotion_dir, lambda s: s.get("source", f"{s.get('env_steps', 0):,} env steps")),
+                 every_process=config.locomotion_source == "train"):  # fmt: skip
+        return cut("locomotion")
     navigation_dir = run_dir / "navigation"
-    stage("navigation", _done(navigation_dir),
-          lambda: train_navigation(config.navigation, run_dir, robot, navigation_dir, progress,
-                                   locomotion_policy_dir=locomotion_dir / "policy"),
-          lambda: _note(navigation_dir, lambda s: f"held-out mission drop {s['heldout_drop_points']:.2f} points"),
-          every_process=True)  # fmt: skip
+    if not stage("navigation", lambda: _done(navigation_dir),
+                 lambda: train_navigation(config.navigation, run_dir, robot, navigation_dir, progress,
+                                          max_seconds=seconds_left(), locomotion_policy_dir=locomotion_dir / "policy"),
+                 lambda: _note(navigation_dir, lambda s: f"held-out mission drop {s['heldout_drop_points']:.2f} points"),
+                 every_process=True):  # fmt: skip
+        return cut("navigation")
     eval_dir = run_dir / "eval"
-    eval_summary = {}
-
-    def evaluate():
-        eval_summary.update(_eval_stage(config.eval, robot, run_dir, eval_dir))
-
-    stage("eval", _done(eval_dir) and _eval_complete(eval_dir, config.eval), evaluate,
-          lambda: f"{len(config.eval.scenarios)} scenarios x {config.eval.episodes} episodes")  # fmt: skip
+    if not stage("eval", lambda: _done(eval_dir) and _eval_complete(eval_dir, config.eval),
+                 lambda: _eval_stage(config.eval, robot, run_dir, eval_dir, seconds_left),
+                 lambda: f"{len(config.eval.scenarios)} scenarios x {config.eval.episodes} episodes"):  # fmt: skip
+        return cut("eval")
     bundle_dir = run_dir / "bundle"
-    stage("export", (bundle_dir / "manifest.json").exists(), lambda: export_run(run_dir, bundle_dir, robot),
+    stage("export", (bundle_dir / "manifest.json").exists, lambda: export_run(run_dir, bundle_dir, robot),
           lambda: str(bundle_dir))  # fmt: skip
 
     def write_summary() -> dict:
-        if not eval_summary:
-            eval_summary.update(json.loads((eval_dir / "summary.json").read_text()))
+        eval_summary = json.loads((eval_dir / "summary.json").read_text())
         table = summary_table(stages, eval_summary, run_dir)
         (run_dir / "summary.md").write_text(table)
-        summary = {"stage": "pipeline", "robot": robot, "stages": {k: {"seconds": round(v[0], 1), "result": v[1]}
+        summary = {"stage": "pipeline", "robot": robot, "finished": True, "stages": {k: {"seconds": round(v[0], 1), "result": v[1]}
                    for k, v in stages.items()}, "eval": {s: {k: r[k] for k in ("success_rate", "success_ci95", "spl")}
                    for s, r in eval_summary["scenarios"].items()}, "report": str(eval_dir)}  # fmt: skip
         (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
