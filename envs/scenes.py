@@ -24,8 +24,12 @@ is kicked).
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import hashlib
+import itertools
+import multiprocessing
+import os
 from typing import NamedTuple
 
 import numpy as np
@@ -384,7 +388,7 @@ def _instructions(rng, drawn: _Draw, split: str, scenario: str, robot: str, voca
     vx_high = robots.load_spec(robot).command_ranges["vx"][1]
     templates = np.array(vocab.template_ids(split))
     names = vocab.class_names
-    phrase_ids = {c: [i for i, (cls, _) in enumerate(vocab.phrases) if cls == c] for c in range(len(names))}
+    phrase_ids = _phrase_ids(vocab)
     classes = [int(drawn.scene.object_class[t]) for t in drawn.targets]
     other = [c for c in range(len(names)) if c != classes[0]]
     preceding = int(rng.choice(other))  # row 0: a different instruction, as the dataset's previous one
@@ -404,6 +408,17 @@ def _instructions(rng, drawn: _Draw, split: str, scenario: str, robot: str, voca
 
 
 _TABLES: dict = {}
+_PHRASE_IDS: dict = {}
+
+
+def _phrase_ids(vocab: Vocabulary) -> dict[int, list[int]]:
+    """Each class's phrase ids (indices into ``vocab.phrases``)."""
+    if vocab.fingerprint not in _PHRASE_IDS:
+        ids: dict[int, list[int]] = {c: [] for c in range(len(vocab.classes))}
+        for i, (c, _) in enumerate(vocab.phrases):
+            ids[c].append(i)
+        _PHRASE_IDS[vocab.fingerprint] = ids
+    return _PHRASE_IDS[vocab.fingerprint]
 
 
 def _tables(tokenizer: text.Tokenizer, vocab: Vocabulary) -> text.InstructionTables:
@@ -467,14 +482,38 @@ def check_inputs(robot: str, split: str, scenario: str) -> None:
 
 def generate_scenes(robot: str, split: str, scenario: str, num: int, seed: int, vocab: Vocabulary,
                     tokenizer: text.Tokenizer, config: SceneConfig = SceneConfig(),
-                    control_dt: float = 0.1) -> tuple[Scene, list[SceneInfo]]:  # fmt: skip
-    """``num`` scenes stacked on a leading axis (NumPy), and their infos."""
+                    control_dt: float = 0.1, workers: int | None = None) -> tuple[Scene, list[SceneInfo]]:  # fmt: skip
+    """``num`` scenes stacked on a leading axis (NumPy), and their infos.
+
+    Each scene is a pure function of its index, so ``workers`` processes may draw
+    them (default: one per CPU, at most 16, when there are at least 128 scenes; a
+    multigoal scene takes about 0.2 s of NumPy) with the same result as one.
+    """
     check_inputs(robot, split, scenario)
     if num < 1:
         raise SceneError(f"need at least one scene, got {num}")
-    pairs = [generate_scene(robot, split, scenario, seed, i, vocab, tokenizer, config, control_dt)
-             for i in range(num)]  # fmt: skip
+    args = (robot, split, scenario, seed, vocab, tokenizer, config, control_dt)
+    workers = default_scene_workers(num) if workers is None else workers
+    if workers > 1:
+        # spawn, not fork: the caller has usually started JAX's threads
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+            pairs = list(pool.map(_scene_at, itertools.repeat(args, num), range(num),
+                                  chunksize=max(1, num // (4 * workers))))  # fmt: skip
+    else:
+        pairs = [_scene_at(args, i) for i in range(num)]
     return stack([p[0] for p in pairs]), [p[1] for p in pairs]
+
+
+def default_scene_workers(num: int) -> int:
+    if num < 128:  # a pool's start (a few seconds) would cost more than it saves
+        return 1
+    return max(1, min(len(os.sched_getaffinity(0)), 16, num // 32))
+
+
+def _scene_at(args: tuple, index: int) -> tuple[Scene, SceneInfo]:
+    robot, split, scenario, seed, vocab, tokenizer, config, control_dt = args
+    return generate_scene(robot, split, scenario, seed, index, vocab, tokenizer, config, control_dt)
 
 
 def task_shortest_path(scene: Scene) -> np.ndarray:

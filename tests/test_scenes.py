@@ -34,6 +34,13 @@ def test_the_same_seed_gives_the_same_scene() -> None:
     assert scenes.scene_digest(a) == scenes.scene_digest(b) != scenes.scene_digest(c)
 
 
+def test_scenes_drawn_by_worker_processes_equal_those_drawn_in_one() -> None:
+    one, infos = scenes.generate_scenes("go2", "train", "multigoal", 4, 7, VOCAB, TOKENIZER, workers=1)
+    pooled, pooled_infos = scenes.generate_scenes("go2", "train", "multigoal", 4, 7, VOCAB, TOKENIZER, workers=2)
+    assert all(np.array_equal(a, b) for a, b in zip(one, pooled)) and infos == pooled_infos
+    assert scenes.default_scene_workers(32) == 1  # small sets stay in the caller's process
+
+
 def test_train_and_heldout_never_share_scenes_layouts_or_templates(both_splits) -> None:
     digests = {s: {scenes.scene_digest(_one(b, i)) for i in range(6)} for s, (b, _) in both_splits.items()}
     assert not digests["train"] & digests["heldout"]

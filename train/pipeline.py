@@ -230,8 +230,11 @@ def run_pipeline(
         columns = dataset.generate(vocab, data.num_samples, data.seed, "train", data.generator, progress)
         dataset.write_columns(columns, data_dir, vocab, {"seed": data.seed, "split": "train"})
 
-    stage("data", (data_dir / "meta.json").exists, make_data, lambda: f"{data.num_samples:,} samples")
     language_dir = run_dir / "language"
+    # the dataset feeds the language stage alone: not remade once that is done (a
+    # finished language stage carried to a fresh machine)
+    stage("data", lambda: (data_dir / "meta.json").exists() or _done(language_dir), make_data,
+          lambda: f"{data.num_samples:,} samples")  # fmt: skip
     stage("language", lambda: _done(language_dir), lambda: train_language(config.language, language_dir, str(data_dir), progress, local_devices),
           lambda: _note(language_dir, lambda s: f"val mission {s['final_val'].get('val/acc/mission', 0):.4f}"))  # fmt: skip
     locomotion_dir = run_dir / "locomotion"

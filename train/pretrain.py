@@ -371,9 +371,9 @@ def _last_record(out: Path) -> dict:
 
 
 def _printer(enabled: bool):
-    def log(message: str) -> None:
+    def log(message: str) -> None:  # the time of day: how long each phase took, in any log
         if enabled:
-            print(message, file=sys.stderr, flush=True)
+            print(f"{time.strftime('%H:%M:%S')} {message}", file=sys.stderr, flush=True)
 
     return log
 
