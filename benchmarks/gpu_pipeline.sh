@@ -30,12 +30,15 @@ timeout "$(( BUDGET_S - 40 - ($(date +%s) - t0) ))" lovon train --preset "$PRESE
   --max-minutes "$minutes" --set locomotion_source=shipped --set language.optim.epochs="$EPOCHS" \
   --set eval.video=false ${EXTRA_SET:-} 2>&1 | tee -a "$OUT/pipeline.log"
 echo "pipeline exit ${PIPESTATUS[0]} after $(( $(date +%s) - t0 )) s" | tee -a "$OUT/pipeline.log"
-for f in language/summary.json navigation/metrics.jsonl navigation/summary.json; do
+for f in navigation/metrics.jsonl navigation/summary.json; do
   [ -f "$RUN/$f" ] && cp "$RUN/$f" "$OUT/${f//\//-}"
 done
 # the finished language stage without its checkpoints or data: what a fresh machine needs
-[ -f "$RUN/language/summary.json" ] && [ ! -f "$OUT/language.tgz" ] && tar czf "$OUT/language.tgz" -C "$RUN" \
-  --exclude=checkpoints --exclude=data --exclude=tb language
+[ -f "$RUN/language/summary.json" ] && [ ! -f "${CARRIED:-/nonexistent}/language.tgz" ] && \
+  tar czf "$OUT/language.tgz" -C "$RUN" --exclude=checkpoints --exclude=data --exclude=tb language
+# the fine-tuned stage likewise, once finished: the eval and the export can then go on anywhere
+grep -q '"finished": true' "$RUN/navigation/summary.json" 2>/dev/null && \
+  tar czf "$OUT/navigation.tgz" -C "$RUN" --exclude=checkpoints --exclude=tb navigation config.json
 [ -f "$RUN/summary.json" ] || exit 0
 # the pipeline's own eval settings, from its config: the same scenes (episodes, seed,
 # scenarios), base and walking policy
