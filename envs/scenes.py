@@ -388,7 +388,7 @@ def _instructions(rng, drawn: _Draw, split: str, scenario: str, robot: str, voca
     vx_high = robots.load_spec(robot).command_ranges["vx"][1]
     templates = np.array(vocab.template_ids(split))
     names = vocab.class_names
-    phrase_ids = _phrase_ids(vocab)
+    phrase_ids = {c: [i for i, (cls, _) in enumerate(vocab.phrases) if cls == c] for c in range(len(names))}
     classes = [int(drawn.scene.object_class[t]) for t in drawn.targets]
     other = [c for c in range(len(names)) if c != classes[0]]
     preceding = int(rng.choice(other))  # row 0: a different instruction, as the dataset's previous one
@@ -408,17 +408,6 @@ def _instructions(rng, drawn: _Draw, split: str, scenario: str, robot: str, voca
 
 
 _TABLES: dict = {}
-_PHRASE_IDS: dict = {}
-
-
-def _phrase_ids(vocab: Vocabulary) -> dict[int, list[int]]:
-    """Each class's phrase ids (indices into ``vocab.phrases``)."""
-    if vocab.fingerprint not in _PHRASE_IDS:
-        ids: dict[int, list[int]] = {c: [] for c in range(len(vocab.classes))}
-        for i, (c, _) in enumerate(vocab.phrases):
-            ids[c].append(i)
-        _PHRASE_IDS[vocab.fingerprint] = ids
-    return _PHRASE_IDS[vocab.fingerprint]
 
 
 def _tables(tokenizer: text.Tokenizer, vocab: Vocabulary) -> text.InstructionTables:
@@ -487,7 +476,8 @@ def generate_scenes(robot: str, split: str, scenario: str, num: int, seed: int, 
 
     Each scene is a pure function of its index, so ``workers`` processes may draw
     them (default: one per CPU, at most 16, when there are at least 128 scenes; a
-    multigoal scene takes about 0.2 s of NumPy) with the same result as one.
+    scene takes 90 ms of NumPy on average, a multigoal one 0.3 s) with the same
+    result as one.
     """
     check_inputs(robot, split, scenario)
     if num < 1:

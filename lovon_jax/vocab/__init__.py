@@ -10,7 +10,6 @@ an open-vocabulary detector's classes): a JSON list of
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import json
 import math
@@ -76,7 +75,7 @@ class Vocabulary:
     def class_names(self) -> tuple[str, ...]:
         return tuple(c.name for c in self.classes)
 
-    @functools.cached_property  # frozen: computed once (scene generation asks per scene)
+    @property
     def phrases(self) -> tuple[tuple[int, str], ...]:
         """Flat list of (class index, phrase): the phrase ids the dataset stores."""
         return tuple(
@@ -99,7 +98,7 @@ class Vocabulary:
             "templates": [dataclasses.asdict(t) for t in self.templates],
         }
 
-    @functools.cached_property
+    @property
     def fingerprint(self) -> str:
         """A short hash that changes whenever a class, phrase or template changes."""
         blob = json.dumps(self.to_json(), sort_keys=True).encode()
