@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -11,8 +12,11 @@ from lovon_jax.runtime.bundle import load_bundle
 BUNDLES = Path(__file__).resolve().parent.parent / "bundles"
 
 
-@pytest.mark.parametrize(("name", "robot"), [("go2-cpu", "go2"), ("h1_2-cpu", "h1_2")])
-def test_shipped_bundle_loads(name: str, robot: str) -> None:
+@pytest.mark.parametrize(("name", "robot", "d_model"), [("go2-cpu", "go2", 64), ("h1_2-cpu", "h1_2", 64),
+                                                   ("go2-gpu", "go2", 256)])  # fmt: skip
+def test_shipped_bundle_loads(name: str, robot: str, d_model: int) -> None:
     bundle = load_bundle(BUNDLES / name)
     assert bundle.robot == robot
     assert bundle.robot_spec is not None and bundle.robot_spec["name"] == robot
+    manifest = json.loads((BUNDLES / name / "manifest.json").read_text())
+    assert manifest["models"]["l2mm"]["d_model"] == d_model  # the preset bundles/README.md names
