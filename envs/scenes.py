@@ -498,7 +498,8 @@ def generate_scenes(robot: str, split: str, scenario: str, num: int, seed: int, 
 def default_scene_workers(num: int) -> int:
     if num < 128:  # a pool's start (a few seconds) would cost more than it saves
         return 1
-    return max(1, min(len(os.sched_getaffinity(0)), 16, num // 32))
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1  # macOS
+    return max(1, min(cpus, 16, num // 32))
 
 
 def _scene_at(args: tuple, index: int) -> tuple[Scene, SceneInfo]:
