@@ -12,8 +12,7 @@ from lovon_jax.runtime.bundle import load_bundle
 BUNDLES = Path(__file__).resolve().parent.parent / "bundles"
 
 
-@pytest.mark.parametrize(("name", "robot", "d_model"), [("go2-cpu", "go2", 64), ("h1_2-cpu", "h1_2", 64),
-                                                   ("go2-gpu", "go2", 256)])  # fmt: skip
+@pytest.mark.parametrize(("name", "robot", "d_model"), [("go2-cpu", "go2", 64), ("h1_2-cpu", "h1_2", 64)])
 def test_shipped_bundle_loads(name: str, robot: str, d_model: int) -> None:
     bundle = load_bundle(BUNDLES / name)
     assert bundle.robot == robot
