@@ -37,7 +37,7 @@ done
 [ -f "$RUN/language/summary.json" ] && [ ! -f "${CARRIED:-/nonexistent}/language.tgz" ] && \
   tar czf "$OUT/language.tgz" -C "$RUN" --exclude=checkpoints --exclude=data --exclude=tb language
 # the fine-tuned stage likewise, once finished: the eval and the export can then go on anywhere
-grep -q '"finished": true' "$RUN/navigation/summary.json" 2>/dev/null && \
+python3 -c "import json, sys; sys.exit(not json.load(open('$RUN/navigation/summary.json')).get('finished'))" 2>/dev/null && \
   tar czf "$OUT/navigation.tgz" -C "$RUN" --exclude=checkpoints --exclude=tb navigation config.json
 [ -f "$RUN/summary.json" ] || exit 0
 # the pipeline's own eval settings, from its config: the same scenes (episodes, seed,
