@@ -276,7 +276,7 @@ def cmd_export(args) -> int:
     from lovon_jax.export import export_run
 
     try:
-        summary = export_run(args.run, args.out, args.robot, args.policy, args.onnx)
+        summary = export_run(args.run, args.out, args.robot, args.policy, args.onnx, args.weights)
     except ImportError as err:
         if not args.onnx:
             raise
@@ -431,6 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", metavar="DIR", help="bundle this locomotion policy directory")
     p.add_argument("--onnx", action="store_true",
                    help="also write the models as ONNX (needs: pip install 'lovon-jax[onnx]')")  # fmt: skip
+    p.add_argument("--weights", choices=("float32", "float16"), default="float32",
+                   help="how the L2MM and the IOE are stored: float16 halves the bundle "
+                        "(they run in float32 either way; default float32)")  # fmt: skip
     p.set_defaults(handler=cmd_export)
 
     p = commands.add_parser("run", help="run a task: frames in, velocity commands out")

@@ -134,6 +134,7 @@ def export_run(
     robot: str | None = None,
     policy: str | Path | None = None,
     onnx: bool = False,
+    weights: str = "float32",
 ) -> dict[str, Any]:
     """Exports a run to a bundle and loads it back.
 
@@ -143,6 +144,8 @@ def export_run(
         robot: The robot (``--robot``): picks the shipped policy and the spec.
         policy: A locomotion policy directory to bundle instead (``--policy``).
         onnx: Also write the models as ONNX (``--onnx``, :mod:`lovon_jax.onnx_export`).
+        weights: How the L2MM's and the IOE's tensors are stored (``--weights``,
+            :data:`lovon_jax.runtime.bundle.WEIGHTS`): float16 halves the file.
 
     Returns:
         A summary: the bundle's path, its manifest's source and robot, the
@@ -150,7 +153,7 @@ def export_run(
 
     Raises:
         FileNotFoundError: No finished language stage in ``run``.
-        ValueError: An unknown robot, a policy for another robot.
+        ValueError: An unknown robot, a policy for another robot, unknown ``weights``.
         ImportError: ``onnx`` without the ``onnx`` extra installed.
     """
     from lovon_jax import robots
@@ -197,6 +200,7 @@ def export_run(
         lovon_jax_version=lovon_jax.__version__,
         created_utc=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         onnx=onnx_models,
+        weights=weights,
     )
     loaded = bundle_lib.load_bundle(out)
     if onnx:
@@ -214,6 +218,7 @@ def export_run(
         "ioe_params": int(count(loaded.ioe_params)),
         "locomotion_policy": loaded.policy is not None,
         "classes": len(loaded.classes),
+        "weights": weights,
         "onnx": sorted(loaded.manifest.get("onnx", {}).values()),
         "source": source,
     }

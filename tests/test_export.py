@@ -7,7 +7,9 @@ thresholds, configs, manifest with SHA-256) as safetensors and JSON; the NumPy
 forward passes of the loaded bundle equal the Flax models within 1e-5 (float32,
 random inputs); a flipped byte, a missing file, a truncated manifest, another
 format version or tensors that do not fit the config are BundleErrors naming the
-file; a pipeline RUN_DIR's fine-tuned L2MM is preferred to the pretrained one.
+file; a pipeline RUN_DIR's fine-tuned L2MM is preferred to the pretrained one; a
+float16 bundle is half the size, loads as float32 and predicts what the float32
+one does.
 """
 
 from __future__ import annotations
@@ -117,6 +119,45 @@ def test_numpy_policy_in_bundle_equals_jax(bundle_dir: Path) -> None:
     assert numpy_action.dtype == np.float32
     assert np.max(np.abs(numpy_action - np.asarray(jax_action))) <= ATOL
     assert np.abs(numpy_action).max() > 1e-3  # not a trivially zero policy
+
+
+def test_float16_bundle_is_half_the_size_and_predicts_the_same(bundle_dir: Path, language_run: Path,
+                                                               tmp_path: Path) -> None:  # fmt: skip
+    policy = bundle_dir / "locomotion"
+    summary = export_run(language_run, tmp_path / "half", robot="go2", policy=policy, weights="float16")
+    assert summary["weights"] == "float16"
+    full, half = bundle_lib.load_bundle(bundle_dir), bundle_lib.load_bundle(tmp_path / "half")
+    assert half.manifest["weights"] == "float16" and full.manifest["weights"] == "float32"
+    size = lambda b: (b / "l2mm.safetensors").stat().st_size
+    assert size(tmp_path / "half") < 0.55 * size(bundle_dir)
+    ids, _, _ = _random_ids(full, 64, seed=5)
+    a = l2mm_forward(full.l2mm_params, full.l2mm_shape, ids)
+    b = l2mm_forward(half.l2mm_params, half.l2mm_shape, ids)
+    assert b.motion.dtype == np.float32
+    assert np.max(np.abs(a.motion - b.motion)) < 1e-2
+    for name in ("mission_logits", "search_logits"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.max(np.abs(x - y)) < 5e-2 and np.max(np.abs(x - y)) > 0, name  # rounded, not equal
+        assert np.mean(x.argmax(-1) == y.argmax(-1)) >= 0.95, name
+
+
+def test_weights_other_than_the_manifest_says_are_refused(bundle_dir: Path, tmp_path: Path) -> None:
+    from safetensors.numpy import load_file, save_file
+
+    bundle = _copy(bundle_dir, tmp_path)
+    flat = {k: v.astype(np.float16) for k, v in load_file(str(bundle / "ioe.safetensors")).items()}
+    save_file(flat, str(bundle / "ioe.safetensors"))
+    manifest = json.loads((bundle / "manifest.json").read_text())
+    manifest["files"]["ioe.safetensors"] = bundle_lib.sha256_file(bundle / "ioe.safetensors")
+    (bundle / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(bundle_lib.BundleError, match="ioe.safetensors.*float16.*float32"):
+        bundle_lib.load_bundle(bundle)
+    manifest["weights"] = "int8"
+    (bundle / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(bundle_lib.BundleError, match="int8"):
+        bundle_lib.load_bundle(bundle)
+    with pytest.raises(ValueError, match="float16"):
+        bundle_lib._stored({"w": np.array([1e6], np.float32)}, "float16", "l2mm.safetensors")
 
 
 def test_corrupted_tensor_file_is_refused(bundle_dir: Path, tmp_path: Path) -> None:

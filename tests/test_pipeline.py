@@ -59,6 +59,9 @@ def test_bad_pipeline_input(tmp_path: Path, capsys) -> None:
     assert cli.main(["train", "--preset", "test", "--robot", "go2", "--out", str(tmp_path / "x"),
                      "--set", "eval.scenarios=static,flying"]) == 2  # fmt: skip
     assert "flying" in capsys.readouterr().err
+    assert cli.main(["train", "--preset", "test", "--robot", "go2", "--out", str(tmp_path / "y"),
+                     "--set", "bundle_weights=int8"]) == 2  # fmt: skip
+    assert "bundle_weights" in capsys.readouterr().err
 
 
 def test_a_stage_cut_by_the_time_limit_is_not_done(tmp_path: Path) -> None:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 from lovon_jax import config as config_lib
 from lovon_jax import robots
+from lovon_jax.runtime import bundle as bundle_lib
 
 from . import checkpoint, distributed
 from .presets import (
@@ -72,6 +73,9 @@ class PipelineConfig:
         language, locomotion, navigation: the stages' configs.
         locomotion_source: ``train`` (PPO on MJX) or ``shipped`` (robots/R/policy).
         eval: the held-out evaluation.
+        bundle_weights: how the bundle stores the L2MM and the IOE (``lovon export
+            --weights``): float16 for the base-size models of the gpu and paper presets,
+            to keep their bundle a few MB.
     """
 
     language: LanguageConfig = LanguageConfig()
@@ -79,12 +83,16 @@ class PipelineConfig:
     navigation: NavigationConfig = NavigationConfig()
     locomotion_source: str = "train"
     eval: PipelineEvalConfig = PipelineEvalConfig()
+    bundle_weights: str = "float32"
 
     def __post_init__(self):
         if self.locomotion_source not in ("train", "shipped"):
             raise config_lib.ConfigError(
                 f"locomotion_source must be 'train' or 'shipped', got {self.locomotion_source!r}"
             )
+        if self.bundle_weights not in bundle_lib.WEIGHTS:
+            raise config_lib.ConfigError(f"bundle_weights must be one of {bundle_lib.WEIGHTS}, "
+                                         f"got {self.bundle_weights!r}")  # fmt: skip
         unknown = set(self.eval.scenarios) - set(SCENARIOS)
         if unknown:
             raise config_lib.ConfigError(f"eval.scenarios: unknown {sorted(unknown)}; use {SCENARIOS}")
@@ -106,6 +114,7 @@ def pipeline_preset(name: str, robot: str) -> PipelineConfig:
         navigation=navigation_preset(name),
         locomotion_source="shipped" if name == "cpu" else "train",
         eval=_EVAL[name],
+        bundle_weights="float16" if name in ("gpu", "paper") else "float32",
     )
 
 
@@ -256,7 +265,8 @@ def run_pipeline(
                  lambda: f"{len(config.eval.scenarios)} scenarios x {config.eval.episodes} episodes"):  # fmt: skip
         return cut("eval")
     bundle_dir = run_dir / "bundle"
-    stage("export", (bundle_dir / "manifest.json").exists, lambda: export_run(run_dir, bundle_dir, robot),
+    stage("export", (bundle_dir / "manifest.json").exists,
+          lambda: export_run(run_dir, bundle_dir, robot, weights=config.bundle_weights),
           lambda: str(bundle_dir))  # fmt: skip
 
     def write_summary() -> dict:

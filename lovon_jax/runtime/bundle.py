@@ -3,10 +3,12 @@
 A bundle is a directory (``lovon export RUN --out BUNDLE`` writes it)::
 
     manifest.json            {"format": "lovon-bundle", "version": 1, "lovon_jax_version",
-                              "created_utc", "robot", "source", "models", "files":
-                              {relative path: SHA-256 of that file}}
-    l2mm.safetensors         the L2MM's "params" collection, keys "a/b/c" (float32)
-    ioe.safetensors          the IOE's
+                              "created_utc", "robot", "source", "models", "weights",
+                              "files": {relative path: SHA-256 of that file}}
+    l2mm.safetensors         the L2MM's "params" collection, keys "a/b/c", stored as the
+                             manifest's "weights" (float32, or float16 to halve the file;
+                             absent: float32), loaded as float32 either way
+    ioe.safetensors          the IOE's, likewise
     tokenizer.json           {"tokens": [...]}: the tokenizer's vocabulary, in id order
     classes.json             [{"name", "synonyms", "w_threshold", "h_threshold"}], in the
                              IOE's output order
@@ -58,6 +60,8 @@ CONFIG_FILE = "config.json"
 ROBOT_FILE = "robot.json"
 POLICY_DIR = "locomotion"
 REQUIRED_FILES = (L2MM_FILE, IOE_FILE, TOKENIZER_FILE, CLASSES_FILE, VOCAB_FILE, CONFIG_FILE)
+WEIGHTS = ("float32", "float16")
+"""How the L2MM's and the IOE's tensors may be stored (``lovon export --weights``)."""
 ONNX_FILES = {
     "l2mm": "l2mm.onnx",
     "ioe": "ioe.onnx",
@@ -156,6 +160,18 @@ def _write_json(path: Path, data: Any) -> None:
     path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
 
 
+def _stored(flat: dict[str, np.ndarray], weights: str, file: str) -> dict[str, np.ndarray]:
+    """The float32 tensors as ``weights``; float16 only where every value fits it."""
+    if weights == "float32":
+        return flat
+    limit = np.finfo(np.float16).max
+    for name, array in flat.items():
+        if not np.all(np.abs(array) <= limit):
+            raise ValueError(f"{file} {name}: values beyond float16's range (or not finite); "
+                             "export with --weights float32")  # fmt: skip
+    return {name: array.astype(np.float16) for name, array in flat.items()}
+
+
 def write_bundle(
     out: str | Path,
     *,
@@ -172,6 +188,7 @@ def write_bundle(
     lovon_jax_version: str = "unknown",
     created_utc: str = "",
     onnx: Mapping[str, bytes] | None = None,
+    weights: str = "float32",
 ) -> Path:
     """Writes a bundle directory (the manifest last, so a cut export never loads).
 
@@ -189,19 +206,28 @@ def write_bundle(
         created_utc: An ISO timestamp.
         onnx: Serialized ONNX models by :data:`ONNX_FILES` key (``locomotion_policy``
             only with ``policy_dir``), or None.
+        weights: How the two models' tensors are stored (:data:`WEIGHTS`); the
+            locomotion policy keeps its own format.
 
     Returns:
         The bundle directory.
+
+    Raises:
+        ValueError: Unknown ``weights``, or a tensor float16 cannot hold.
     """
     from safetensors.numpy import save_file
 
+    if weights not in WEIGHTS:
+        raise ValueError(f"weights must be one of {WEIGHTS}, got {weights!r}")
+    tensors = {name: _stored(flatten_params(params), weights, name)
+               for name, params in ((L2MM_FILE, l2mm_params), (IOE_FILE, ioe_params))}  # fmt: skip
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / MANIFEST).unlink(missing_ok=True)
     for name in ONNX_FILES.values():  # an older bundle's, of other weights
         (out / name).unlink(missing_ok=True)
-    save_file(flatten_params(l2mm_params), str(out / L2MM_FILE))
-    save_file(flatten_params(ioe_params), str(out / IOE_FILE))
+    for name, flat in tensors.items():
+        save_file(flat, str(out / name))
     _write_json(out / TOKENIZER_FILE, {"tokens": list(tokenizer.tokens)})
     _write_json(out / CLASSES_FILE, vocab.to_json()["classes"])
     _write_json(out / VOCAB_FILE, vocab.to_json())
@@ -237,6 +263,7 @@ def write_bundle(
         "robot": robot,
         "source": dict(source or {}),
         "models": models,
+        "weights": weights,
         "files": {name: sha256_file(out / name) for name in files},
     }
     if onnx_files:
@@ -277,6 +304,8 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
             f"{path}: bundle format version {version!r}, this lovon-jax reads version "
             f"{VERSION} ({hint})"
         )
+    if manifest.get("weights", "float32") not in WEIGHTS:
+        raise BundleError(f"{manifest_path}: weights {manifest['weights']!r}, this lovon-jax reads {WEIGHTS}")
     files = manifest.get("files")
     if not isinstance(files, dict) or not set(REQUIRED_FILES) <= set(files):
         raise BundleError(f"{manifest_path}: the file list lacks some of {REQUIRED_FILES}")
@@ -292,13 +321,19 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
     return manifest
 
 
-def _load_tensors(file: Path) -> dict[str, Any]:
+def _load_tensors(file: Path, weights: str) -> dict[str, Any]:
+    """A model's tensors, which must be stored as the manifest says, as float32."""
     from safetensors.numpy import load_file
 
     try:
-        return unflatten_params(load_file(str(file)))
+        flat = load_file(str(file))
     except Exception as err:  # safetensors raises its own error types
         raise BundleError(f"{file}: not a readable safetensors file ({err})") from err
+    for name, array in flat.items():
+        if array.dtype != np.dtype(weights):
+            raise BundleError(f"{file}: tensor {name!r} is {array.dtype}, the manifest says "
+                              f"{weights}; export the bundle again")  # fmt: skip
+    return unflatten_params({name: array.astype(np.float32, copy=False) for name, array in flat.items()})
 
 
 def _shape(config: Mapping[str, Any], name: str, where: Path) -> EncoderShape:
@@ -341,8 +376,8 @@ def load_bundle(path: str | Path) -> Bundle:
         classes=classes,
         vocab=vocab,
         config=config,
-        l2mm_params=_load_tensors(path / L2MM_FILE),
-        ioe_params=_load_tensors(path / IOE_FILE),
+        l2mm_params=_load_tensors(path / L2MM_FILE, manifest.get("weights", "float32")),
+        ioe_params=_load_tensors(path / IOE_FILE, manifest.get("weights", "float32")),
         l2mm_shape=l2mm_shape,
         ioe_shape=ioe_shape,
         robot_spec=robot_spec,
