@@ -172,11 +172,13 @@ def evaluate_language(run_path: str | Path, out: str | Path | None = None,
     """Evaluates a language run; writes ``language_eval.json`` and ``.md``.
 
     Args:
-        run_path: a language stage directory or a pipeline RUN_DIR.
-        out: where to write (default: the stage's ``report/``).
+        run_path: a language stage directory, a pipeline RUN_DIR or a bundle.
+        out: where to write (default: the stage's ``report/``; a bundle needs one).
         batch_size: inference batch.
     """
     run = load_language_run(run_path)
+    if out is None and (run.path / "manifest.json").is_file():
+        raise ValueError(f"{run.path} is a bundle, which an evaluation does not write into: pass --out DIR")
     predict = make_predict(run.models)
     heldout = heldout_samples(run)
     tracking = tracking_samples(run, run.config.data.heldout_seed + 1)

@@ -51,13 +51,15 @@ class NavEvalConfig:
 
 
 class PolicyChoice:
-    """``rules`` or a language run: the vocabulary, the policy and the IOE."""
+    """``rules``, a language run or a bundle: the vocabulary, the policy and the IOE, and
+    the bundle's locomotion policy (``bundle_locomotion``, else None)."""
 
     def __init__(self, policy: str):
         from lovon_jax.vocab import load_vocabulary
 
         self.name = policy
         self.run = None
+        self.bundle_locomotion = None
         if policy == "rules":
             self.vocab = load_vocabulary()
             self.tokenizer = text.Tokenizer.from_vocabulary(self.vocab)
@@ -65,9 +67,11 @@ class PolicyChoice:
             from lovon_jax.train.pretrain import load_language_run
 
             if not Path(policy).exists():
-                raise FileNotFoundError(f"--policy {policy}: use 'rules' or a language RUN directory")
+                raise FileNotFoundError(f"--policy {policy}: use 'rules', a language RUN directory or a bundle")
             self.run = load_language_run(policy)
             self.vocab, self.tokenizer = self.run.vocab, self.run.tokenizer
+            if (Path(policy) / "locomotion" / "policy.json").is_file():
+                self.bundle_locomotion = Path(policy) / "locomotion"
 
     def policy(self):
         from lovon_jax.envs import navigation as nav
@@ -93,6 +97,13 @@ class PolicyChoice:
         return np.where(valid, predicted, scenes.query_class), accuracy
 
 
+def _bundle_policy_for(directory: Path, robot: str) -> Path | None:
+    """A bundle's locomotion policy when it drives ``robot`` (else the robot's shipped one)."""
+    from lovon_jax.runtime.locomotion_policy import load_policy
+
+    return directory if load_policy(directory).robot == robot else None
+
+
 def episode_seconds(scenario: str, max_subgoals: int) -> float:
     base = SCENARIO_SECONDS[scenario]
     return base * max_subgoals if scenario == "multigoal" else base
@@ -113,6 +124,8 @@ def run_episodes(choice: PolicyChoice, robot: str, split: str, scenario: str, ep
                                              choice.tokenizer, scene_config)  # fmt: skip
     query, ioe_accuracy = choice.query_classes(batch)
     batch = batch.replace(query_class=query)
+    if locomotion_policy is None and choice.bundle_locomotion is not None and not kinematic:
+        locomotion_policy = _bundle_policy_for(choice.bundle_locomotion, robot)
     nav_config = nav.NavConfig(kinematic=kinematic, episode_length_s=episode_seconds(scenario, scene_config.max_subgoals))
     env = nav.make_nav_env(robot, nav_config, locomotion_policy, len(choice.vocab.classes))
     steps = nav_config.episode_steps

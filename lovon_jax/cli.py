@@ -388,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(p)
     p.set_defaults(handler=cmd_eval_locomotion)
     p = evaluate.add_parser("navigation", help="closed-loop object navigation on held-out scenes")
-    p.add_argument("--policy", required=True, help="'rules' (the rule teacher) or a language RUN directory")
+    p.add_argument("--policy", required=True, help="'rules' (the rule teacher), a language RUN directory or a bundle")
     p.add_argument("--robot", default="go2", help="go2, b2 or h1_2 (default go2)")
     p.add_argument("--split", default="heldout", help="heldout (default) or train scenes")
     p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
@@ -397,7 +397,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the scenes and the noise (default 0)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--locomotion-policy", metavar="DIR",
-                   help="physics mode: the locomotion policy (default robots/ROBOT/policy)")  # fmt: skip
+                   help="physics mode: the locomotion policy (default: a bundle's own, "
+                        "when it drives ROBOT, else robots/ROBOT/policy)")  # fmt: skip
     p.set_defaults(handler=cmd_eval_navigation)
 
     p = commands.add_parser("predict", help="run the pretrained models on text or records")

@@ -73,6 +73,28 @@ def test_the_pretrained_l2mm_runs_in_the_loop(tmp_path, language_run) -> None:
     assert DESIGN_KEYS <= set(json.loads((tmp_path / "results.json").read_text()))
 
 
+def test_a_bundle_evaluates_as_the_run_it_was_exported_from(tmp_path, language_run) -> None:
+    """--policy BUNDLE: the bundle's L2MM, IOE and vocabulary give the run's own results,
+    and its locomotion policy is the physics default when it drives the robot."""
+    from lovon_jax.eval.navigation import _bundle_policy_for
+    from lovon_jax.export import export_run
+    from runtime_helpers import write_policy
+
+    policy = write_policy(tmp_path / "policy", "go2", stand=False)
+    bundle = tmp_path / "bundle"
+    export_run(language_run, bundle, robot="go2", policy=policy)
+    runs = [evaluate_navigation(str(p), "go2", "heldout", "moving", 2, True, 0, tmp_path / p.name,
+                                config=NavEvalConfig(video=False)) for p in (language_run, bundle)]  # fmt: skip
+    drop = ("policy", "nav_steps_per_s")
+    assert [{k: v for k, v in r.items() if k not in drop} for r in runs][0] == \
+        {k: v for k, v in runs[1].items() if k not in drop}  # fmt: skip
+    choice = PolicyChoice(str(bundle))
+    assert choice.bundle_locomotion == bundle / "locomotion"
+    assert _bundle_policy_for(choice.bundle_locomotion, "go2") == bundle / "locomotion"
+    assert _bundle_policy_for(choice.bundle_locomotion, "h1_2") is None  # then the robot's shipped one
+    assert PolicyChoice(str(language_run)).bundle_locomotion is None
+
+
 class _BadPolicy(PolicyChoice):
     def policy(self):
         def policy(obs):

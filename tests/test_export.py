@@ -160,6 +160,19 @@ def test_weights_other_than_the_manifest_says_are_refused(bundle_dir: Path, tmp_
         bundle_lib._stored({"w": np.array([1e6], np.float32)}, "float16", "l2mm.safetensors")
 
 
+def test_a_bundle_reads_as_the_language_run_it_came_from(bundle_dir: Path, language_run: Path) -> None:
+    from lovon_jax.eval.language import evaluate_language
+
+    as_run, run = load_language_run(bundle_dir), load_language_run(language_run)
+    assert as_run.config == run.config and as_run.tokenizer.tokens == run.tokenizer.tokens
+    assert as_run.vocab.class_names == run.vocab.class_names
+    for model in ("l2mm", "ioe"):
+        a, b = (bundle_lib.flatten_params(jax.device_get(r.params[model])) for r in (as_run, run))
+        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    with pytest.raises(ValueError, match="--out"):
+        evaluate_language(bundle_dir)  # never written into
+
+
 def test_corrupted_tensor_file_is_refused(bundle_dir: Path, tmp_path: Path) -> None:
     bundle = _copy(bundle_dir, tmp_path)
     data = bytearray((bundle / "l2mm.safetensors").read_bytes())

@@ -401,6 +401,19 @@ class LanguageRun:
     params: Any
 
 
+def _bundle_language_run(path: Path, dtype: Any) -> LanguageRun:
+    from lovon_jax.runtime.bundle import BundleError, load_bundle
+
+    bundle = load_bundle(path)  # checks the checksums, the version and the shapes
+    if not isinstance(bundle.config.get("language"), dict):
+        raise BundleError(f"{path}/config.json keeps no language config; export the bundle again")
+    config = config_lib.from_dict(LanguageConfig, bundle.config["language"])
+    models = build_models(bundle.tokenizer.vocab_size, text.class_tokens(bundle.tokenizer, bundle.vocab.class_names),
+                          config.l2mm, config.ioe, dtype)  # fmt: skip
+    params = jax.tree.map(jnp.asarray, {"l2mm": bundle.l2mm_params, "ioe": bundle.ioe_params})
+    return LanguageRun(path, config, bundle.vocab, bundle.tokenizer, models, params)
+
+
 def _stage(directory: Path) -> str | None:
     path = directory / "config.json"
     return json.loads(path.read_text()).get("stage") if path.exists() else None
@@ -427,7 +440,10 @@ def find_language_dir(run: str | Path, finetuned: bool = False) -> Path:
 
 def load_language_run(run: str | Path, dtype: Any = jnp.float32, finetuned: bool = False) -> LanguageRun:
     """A trained L2MM and IOE (see :func:`find_language_dir`); a navigation stage keeps
-    its language stage's config in ``language_config.json``."""
+    its language stage's config in ``language_config.json``. A bundle (``lovon export``)
+    is read as the run it was exported from: its models, vocabulary and language config."""
+    if (Path(run) / "manifest.json").is_file():
+        return _bundle_language_run(Path(run), dtype)
     path = find_language_dir(run, finetuned)
     config_file = "language_config.json" if _stage(path) == "navigation" else "config.json"
     stored = json.loads((path / config_file).read_text())
