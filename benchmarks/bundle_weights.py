@@ -57,7 +57,7 @@ def main() -> None:
         loaded = bundle_lib.load_bundle(path)
         params = {"l2mm": loaded.l2mm_params, "ioe": loaded.ioe_params}
         results[path] = {
-            "weights": loaded.manifest.get("weights", "float32"),
+            "weights": bundle_lib.stored_weights(loaded.manifest),
             "l2mm_file_bytes": (Path(path) / bundle_lib.L2MM_FILE).stat().st_size,
             "largest_weight_change": largest_change(own["l2mm"], loaded.l2mm_params),
             **figures(predict, jax.tree.map(jnp.asarray, params), samples),

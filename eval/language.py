@@ -20,6 +20,7 @@ import numpy as np
 
 from lovon_jax import dataset, rules
 from lovon_jax.models.language import make_predict, predict_arrays
+from lovon_jax.runtime.bundle import is_bundle
 from lovon_jax.samples import TokenizedSamples, from_columns
 from lovon_jax.train.pretrain import LanguageRun, load_language_run
 
@@ -177,7 +178,7 @@ def evaluate_language(run_path: str | Path, out: str | Path | None = None,
         batch_size: inference batch.
     """
     run = load_language_run(run_path)
-    if out is None and (run.path / "manifest.json").is_file():
+    if out is None and is_bundle(run.path):
         raise ValueError(f"{run.path} is a bundle, which an evaluation does not write into: pass --out DIR")
     predict = make_predict(run.models)
     heldout = heldout_samples(run)

@@ -24,6 +24,8 @@ from lovon_jax.runtime.headless import default_headless_gl
 default_headless_gl()  # before anything imports mujoco: the video renders offscreen
 
 from lovon_jax import rules, text
+from lovon_jax.runtime import bundle as bundle_lib
+from lovon_jax.runtime.locomotion_policy import META_FILE, load_policy
 
 SCENARIO_SECONDS = {"static": 60.0, "multigoal": 60.0, "moving": 50.0, "displaced": 60.0, "pushed": 60.0}
 TRACKING_STEPS = 500  # the Gym-Unreal protocol's episode (50 s at 10 Hz)
@@ -70,8 +72,8 @@ class PolicyChoice:
                 raise FileNotFoundError(f"--policy {policy}: use 'rules', a language RUN directory or a bundle")
             self.run = load_language_run(policy)
             self.vocab, self.tokenizer = self.run.vocab, self.run.tokenizer
-            if (Path(policy) / "locomotion" / "policy.json").is_file():
-                self.bundle_locomotion = Path(policy) / "locomotion"
+            if bundle_lib.is_bundle(policy) and (Path(policy) / bundle_lib.POLICY_DIR / META_FILE).is_file():
+                self.bundle_locomotion = Path(policy) / bundle_lib.POLICY_DIR
 
     def policy(self):
         from lovon_jax.envs import navigation as nav
@@ -99,8 +101,6 @@ class PolicyChoice:
 
 def _bundle_policy_for(directory: Path, robot: str) -> Path | None:
     """A bundle's locomotion policy when it drives ``robot`` (else the robot's shipped one)."""
-    from lovon_jax.runtime.locomotion_policy import load_policy
-
     return directory if load_policy(directory).robot == robot else None
 
 

@@ -401,17 +401,23 @@ class LanguageRun:
     params: Any
 
 
+def _language_run(path: Path, stored_config: dict, vocab: Vocabulary, tokenizer: text.Tokenizer,
+                  params: Any, dtype: Any) -> LanguageRun:  # fmt: skip
+    """The models of a stored language config, with ``params`` as device arrays (never NumPy)."""
+    config = config_lib.from_dict(LanguageConfig, stored_config)
+    models = build_models(tokenizer.vocab_size, text.class_tokens(tokenizer, vocab.class_names),
+                          config.l2mm, config.ioe, dtype)  # fmt: skip
+    return LanguageRun(path, config, vocab, tokenizer, models, jax.tree.map(jnp.asarray, params))
+
+
 def _bundle_language_run(path: Path, dtype: Any) -> LanguageRun:
     from lovon_jax.runtime.bundle import BundleError, load_bundle
 
     bundle = load_bundle(path)  # checks the checksums, the version and the shapes
     if not isinstance(bundle.config.get("language"), dict):
         raise BundleError(f"{path}/config.json keeps no language config; export the bundle again")
-    config = config_lib.from_dict(LanguageConfig, bundle.config["language"])
-    models = build_models(bundle.tokenizer.vocab_size, text.class_tokens(bundle.tokenizer, bundle.vocab.class_names),
-                          config.l2mm, config.ioe, dtype)  # fmt: skip
-    params = jax.tree.map(jnp.asarray, {"l2mm": bundle.l2mm_params, "ioe": bundle.ioe_params})
-    return LanguageRun(path, config, bundle.vocab, bundle.tokenizer, models, params)
+    params = {"l2mm": bundle.l2mm_params, "ioe": bundle.ioe_params}
+    return _language_run(path, bundle.config["language"], bundle.vocab, bundle.tokenizer, params, dtype)
 
 
 def _stage(directory: Path) -> str | None:
@@ -442,15 +448,13 @@ def load_language_run(run: str | Path, dtype: Any = jnp.float32, finetuned: bool
     """A trained L2MM and IOE (see :func:`find_language_dir`); a navigation stage keeps
     its language stage's config in ``language_config.json``. A bundle (``lovon export``)
     is read as the run it was exported from: its models, vocabulary and language config."""
-    if (Path(run) / "manifest.json").is_file():
+    from lovon_jax.runtime.bundle import is_bundle
+
+    if is_bundle(run):
         return _bundle_language_run(Path(run), dtype)
     path = find_language_dir(run, finetuned)
     config_file = "language_config.json" if _stage(path) == "navigation" else "config.json"
     stored = json.loads((path / config_file).read_text())
-    config = config_lib.from_dict(LanguageConfig, stored["config"])
     vocab = Vocabulary.from_json(json.loads((path / "vocab.json").read_text()), str(path / "vocab.json"))
     tokenizer = text.Tokenizer.from_vocabulary(vocab)
-    models = build_models(tokenizer.vocab_size, text.class_tokens(tokenizer, vocab.class_names),
-                          config.l2mm, config.ioe, dtype)  # fmt: skip
-    params = jax.tree.map(jnp.asarray, checkpoint.load_params(path / "best"))  # device arrays, never NumPy
-    return LanguageRun(path, config, vocab, tokenizer, models, params)
+    return _language_run(path, stored["config"], vocab, tokenizer, checkpoint.load_params(path / "best"), dtype)

@@ -74,6 +74,16 @@ class BundleError(ValueError):
     """A bundle that is missing, corrupt, incomplete or of another version."""
 
 
+def is_bundle(path: str | Path) -> bool:
+    """Whether ``path`` is a bundle directory (it has a manifest; :func:`load_bundle` checks it)."""
+    return (Path(path) / MANIFEST).is_file()
+
+
+def stored_weights(manifest: Mapping[str, Any]) -> str:
+    """How a bundle stores its models' tensors (bundles written before ``weights``: float32)."""
+    return manifest.get("weights", "float32")
+
+
 def sha256_file(path: Path) -> str:
     """Hex SHA-256 of a file's bytes."""
     return locomotion_policy.file_sha256(Path(path))
@@ -304,7 +314,7 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
             f"{path}: bundle format version {version!r}, this lovon-jax reads version "
             f"{VERSION} ({hint})"
         )
-    if manifest.get("weights", "float32") not in WEIGHTS:
+    if stored_weights(manifest) not in WEIGHTS:
         raise BundleError(f"{manifest_path}: weights {manifest['weights']!r}, this lovon-jax reads {WEIGHTS}")
     files = manifest.get("files")
     if not isinstance(files, dict) or not set(REQUIRED_FILES) <= set(files):
@@ -376,8 +386,8 @@ def load_bundle(path: str | Path) -> Bundle:
         classes=classes,
         vocab=vocab,
         config=config,
-        l2mm_params=_load_tensors(path / L2MM_FILE, manifest.get("weights", "float32")),
-        ioe_params=_load_tensors(path / IOE_FILE, manifest.get("weights", "float32")),
+        l2mm_params=_load_tensors(path / L2MM_FILE, stored_weights(manifest)),
+        ioe_params=_load_tensors(path / IOE_FILE, stored_weights(manifest)),
         l2mm_shape=l2mm_shape,
         ioe_shape=ioe_shape,
         robot_spec=robot_spec,
