@@ -11,7 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lovon_jax.config import ConfigError, apply_overrides
+from lovon_jax.config import ConfigError, apply_overrides, from_dict
 from lovon_jax.train.l2mm_policy import ACTION_SIZE, PARAM_SIZE, HybridDistribution
 from lovon_jax.train.presets import navigation_preset
 
@@ -137,3 +137,98 @@ def test_another_config_is_refused(navigation_run, language_run: Path) -> None:
     other = apply_overrides(navigation_preset("test"), ["nav.kinematic=true", "beta=3.0"])
     with pytest.raises(ConfigError, match="another robot"):
         train_navigation(other, language_run, "go2", navigation_run[0], progress=False)
+
+
+@pytest.fixture(scope="module")
+def minibatch_and_parts(language_run: Path):
+    """A test-preset config, its language run, synthetic samples and one rollout's
+    transitions [B, T] on the kinematic base, as the loss sees a minibatch."""
+    from lovon_jax.envs.navigation import make_nav_env
+    from lovon_jax.train import finetune, ppo
+    from lovon_jax.train.pretrain import TRAIN_FIELDS, load_language_run, make_mesh
+
+    config = apply_overrides(navigation_preset("test"), ["nav.kinematic=true"])
+    language = load_language_run(language_run)
+    trainer = finetune.make_trainer(config, "go2", language, make_nav_env("go2", config.nav))
+    env_state, tracker = ppo.start_envs(trainer.env_fns, jax.random.PRNGKey(0), config.ppo.num_envs, make_mesh())
+    _, _, data, _ = ppo._rollout(trainer.env_fns, trainer.networks, trainer.state.params, env_state, tracker,
+                                 jax.random.PRNGKey(1), config.ppo.unroll_length)  # fmt: skip
+    minibatch = jax.tree.map(lambda x: jnp.swapaxes(x, 0, 1), data)
+    train = finetune.synthetic_samples(language, config.grounding_samples, "train")
+    return config, language, trainer, minibatch, {k: jnp.asarray(train[k]) for k in TRAIN_FIELDS}
+
+
+def test_the_loss_runs_the_l2mm_once_and_keeps_brax_ppo_terms(minibatch_and_parts) -> None:
+    """One pass of the L2MM over the minibatch feeds both Brax's PPO loss and the
+    imitation term; the PPO figures are those of Brax's loss running the L2MM itself."""
+    from brax.training.networks import FeedForwardNetwork
+    from lovon_jax.train import finetune, ppo
+
+    config, language, trainer, minibatch, synthetic = minibatch_and_parts
+    networks, passes = trainer.networks, []
+
+    def counted(*args):
+        passes.append(args[2]["cur_len"].shape)
+        return networks.policy_network.apply(*args)
+
+    counting = networks.replace(policy_network=FeedForwardNetwork(networks.policy_network.init, counted))
+    loss = finetune.make_loss(counting, config, language.models, synthetic)
+    key = jax.random.PRNGKey(2)
+    total, metrics = loss(trainer.state.params, minibatch, key, 0)
+    assert passes == [minibatch.observation["cur_len"].shape]
+    _, brax_metrics = ppo.ppo_loss(networks, config.ppo)(trainer.state.params, minibatch, jax.random.split(key)[0], 0)
+    for name in ("policy_loss", "v_loss", "entropy_loss", "kl_mean"):
+        np.testing.assert_allclose(metrics[name], brax_metrics[name], rtol=1e-5, atol=1e-7)
+    assert np.isfinite(float(total))
+
+
+def test_bfloat16_compute_gives_the_float32_loss_closely(minibatch_and_parts) -> None:
+    """compute_dtype=bfloat16 (the GPU default) runs the L2MM's matmuls in bfloat16 on
+    float32 params; its loss is within bfloat16's precision of float32's."""
+    from lovon_jax.train import finetune
+    from lovon_jax.train.l2mm_policy import make_l2mm_networks
+
+    config, language, trainer, minibatch, synthetic = minibatch_and_parts
+    key = jax.random.PRNGKey(3)
+    totals = {}
+    for dtype in (jnp.float32, jnp.bfloat16):
+        models = language.models.with_dtype(dtype)
+        networks = make_l2mm_networks(models, finetune.CRITIC_SIZE, config.ppo.value_hidden,
+                                      language.params["l2mm"], config.init_log_std)  # fmt: skip
+        totals[dtype], metrics = finetune.make_loss(networks, config, models, synthetic)(
+            trainer.state.params, minibatch, key, 0)  # fmt: skip
+        assert all(np.isfinite(np.asarray(v)).all() for v in metrics.values())
+    assert float(totals[jnp.bfloat16]) != float(totals[jnp.float32])  # bfloat16 really computed
+    np.testing.assert_allclose(totals[jnp.bfloat16], totals[jnp.float32], rtol=0.05)
+    with pytest.raises(ConfigError, match="compute_dtype"):
+        apply_overrides(navigation_preset("test"), ["compute_dtype=float16"])
+
+
+def test_validation_runs_every_k_calls_and_after_the_last() -> None:
+    from lovon_jax.train.finetune import validation_due
+
+    config = apply_overrides(navigation_preset("gpu"), ["validation_every=4"])
+    calls = config.ppo.num_calls
+    due = [c for c in range(calls) if validation_due(c, config)]
+    assert due[:3] == [3, 7, 11] and due[-1] == calls - 1
+    assert len(due) == calls // 4 + (calls % 4 > 0)
+    every = apply_overrides(navigation_preset("gpu"), [])
+    assert all(validation_due(c, every) for c in range(calls))
+    with pytest.raises(ConfigError, match="validation_every"):
+        apply_overrides(navigation_preset("gpu"), ["validation_every=0"])
+
+
+def test_a_run_fine_tuned_from_a_bundle_records_its_language_config(tmp_path: Path) -> None:
+    """``--from BUNDLE``: the navigation run's language_config.json is a language run's
+    record (a bundle's own config.json is not), so the run reads back as one."""
+    from lovon_jax.train import finetune
+    from lovon_jax.train.presets import LanguageConfig
+    from lovon_jax.train.pretrain import load_language_run
+
+    bundle = Path(__file__).resolve().parent.parent / "bundles" / "go2-cpu"
+    language = load_language_run(bundle)
+    finetune._claim(tmp_path, "go2", navigation_preset("test"), language)
+    record = json.loads((tmp_path / "language_config.json").read_text())
+    assert record["stage"] == "language"
+    assert from_dict(LanguageConfig, record["config"]) == language.config
+    assert json.loads((tmp_path / "vocab.json").read_text()) == json.loads((bundle / "vocab.json").read_text())

@@ -35,12 +35,16 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
+from brax.training import networks as brax_networks
+from brax.training.agents.ppo import networks as ppo_networks
 from flax import struct
 from lovon_jax.envs import scenes as scenes_lib
 from lovon_jax.envs.navigation import (
@@ -55,7 +59,7 @@ from lovon_jax.envs.navigation_rollout import make_rollout
 from lovon_jax.eval.metrics import spl
 
 from lovon_jax import config as config_lib
-from lovon_jax.models.language import l2mm_forward
+from lovon_jax.models.language import LanguageModels, l2mm_forward
 
 from . import checkpoint, distributed, ppo, ppo_loop
 from .l2mm_policy import make_l2mm_networks, split_params
@@ -64,6 +68,7 @@ from .pretrain import (
     TRAIN_FIELDS,
     LanguageRun,
     _printer,
+    compute_dtype,
     evaluate,
     load_language_run,
     make_eval_batch,
@@ -188,18 +193,26 @@ def supervised_terms(out: dict, motion, mission, search, beta: float) -> dict:
     }
 
 
-def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthetic: dict):
-    """PPO + annealed imitation of the teacher + grounding on synthetic samples."""
-    base = ppo.ppo_loss(networks, config.ppo)
+def make_loss(networks, config: NavigationConfig, models: LanguageModels, synthetic: dict):
+    """PPO + annealed imitation of the teacher + grounding on synthetic samples.
+
+    The L2MM runs once per minibatch: its outputs feed both Brax's PPO loss and the
+    imitation term (a second pass would double the update's cost, nine tenths of
+    a call on a GPU)."""
     total_iterations = config.ppo.num_calls * config.ppo.iterations_per_call
     num_synthetic = int(synthetic["cur_len"].shape[0])
     warmup_iterations = round(config.critic_warmup * total_iterations)
 
     def loss(params: ppo.PolicyParams, minibatch, key, iteration):
         key_ppo, key_syn = jax.random.split(key)
-        ppo_total, metrics = base(params, minibatch, key_ppo, iteration)
         obs = minibatch.observation
-        logits = networks.policy_network.apply(None, params.policy, obs)
+        logits = networks.policy_network.apply(None, params.policy, obs)  # [B, T, P]
+        # Brax's loss swaps the minibatch to [T, B] and applies the policy to it: hand it
+        # these logits, swapped alike, in place of a second pass
+        computed = brax_networks.FeedForwardNetwork(
+            init=networks.policy_network.init, apply=lambda *_: jnp.swapaxes(logits, 0, 1))
+        ppo_total, metrics = ppo.ppo_loss(networks.replace(policy_network=computed), config.ppo)(
+            params, minibatch, key_ppo, iteration)  # fmt: skip
         loc, _, mission_logits, search_logits = split_params(logits)
         imitation = supervised_terms(
             {"motion": loc, "mission_logits": mission_logits, "search_logits": search_logits},
@@ -208,7 +221,7 @@ def make_loss(networks, config: NavigationConfig, language: LanguageRun, synthet
         w_imitation = config.imitation_start + (config.imitation_end - config.imitation_start) * progress
         index = jax.random.randint(key_syn, (config.grounding_batch,), 0, num_synthetic)
         batch = {k: v[index] for k, v in synthetic.items()}
-        grounding = supervised_terms(l2mm_forward(language.models, params.policy["l2mm"], batch),
+        grounding = supervised_terms(l2mm_forward(models, params.policy["l2mm"], batch),
                                      batch["motion"], batch["mission_out"], batch["search_out"],
                                      config.beta)  # fmt: skip
         # the value loss always trains the critic; the policy terms are weighted, and
@@ -268,6 +281,11 @@ def make_validation(env: NavEnv, config: NavigationConfig, robot: str, language:
     return validate
 
 
+def validation_due(call: int, config: NavigationConfig) -> bool:
+    """Whether call ``call`` (from 0) is validated: every ``validation_every``-th, and the last."""
+    return (call + 1) % config.validation_every == 0 or call + 1 == config.ppo.num_calls
+
+
 def replaces_best(best: dict, candidate: dict, max_drop_points: float) -> bool:
     """Whether a call's figures (``validation/success``, ``validation/spl``,
     ``heldout_drop_points``) make it the new best: grounding within budget, and higher
@@ -315,7 +333,33 @@ def _claim(out: Path, robot: str, config: NavigationConfig, language: LanguageRu
               "config": config_lib.to_dict(config)}  # fmt: skip
     if checkpoint.claim_run_dir(out, record, "robot, language run or config"):
         shutil.copy(language.path / "vocab.json", out / "vocab.json")
-        shutil.copy(language.path / "config.json", out / "language_config.json")
+        # written from the loaded config: a bundle's config.json is not a language run's
+        language_record = {"stage": "language", "config": config_lib.to_dict(language.config)}
+        (out / "language_config.json").write_text(json.dumps(language_record, indent=2, sort_keys=True))
+
+
+class Trainer(NamedTuple):
+    """What the PPO loop takes to fine-tune an L2MM (``ppo_loop.run_calls``)."""
+
+    env_fns: ppo.EnvFunctions
+    networks: ppo_networks.PPONetworks
+    optimizer: optax.GradientTransformation
+    state: ppo.TrainingState
+    loss: Callable
+
+
+def make_trainer(config: NavigationConfig, robot: str, language: LanguageRun, env: NavEnv) -> Trainer:
+    """The env over the training scenes, the networks (the L2MM from ``language``,
+    computing in ``config.compute_dtype``), the optimiser, a fresh state and the loss."""
+    env_fns = make_env_functions(env, scene_pool(config, robot, language))
+    train = synthetic_samples(language, config.grounding_samples, "train")
+    synthetic = jax.device_put({k: train[k] for k in TRAIN_FIELDS})
+    models = language.models.with_dtype(compute_dtype(config.compute_dtype))
+    networks = make_l2mm_networks(models, CRITIC_SIZE, config.ppo.value_hidden,
+                                  language.params["l2mm"], config.init_log_std)  # fmt: skip
+    optimizer = ppo.make_optimizer(config.ppo)
+    state = ppo.init_training_state(config.ppo, networks, {"critic": (CRITIC_SIZE,)}, optimizer)
+    return Trainer(env_fns, networks, optimizer, state, make_loss(networks, config, models, synthetic))
 
 
 def train_navigation(
@@ -343,14 +387,7 @@ def train_navigation(
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)
     log(f"generating {len(config.scenarios)} x {config.scenes_per_scenario} training scenes")
-    pool = scene_pool(config, robot, language)
-    env_fns = make_env_functions(env, pool)
-    train = synthetic_samples(language, config.grounding_samples, "train")
-    synthetic = jax.device_put({k: train[k] for k in TRAIN_FIELDS})
-    networks = make_l2mm_networks(language.models, CRITIC_SIZE, config.ppo.value_hidden,
-                                  language.params["l2mm"], config.init_log_std)  # fmt: skip
-    optimizer = ppo.make_optimizer(config.ppo)
-    state = ppo.init_training_state(config.ppo, networks, {"critic": (CRITIC_SIZE,)}, optimizer)
+    trainer = make_trainer(config, robot, language, env)
     heldout = synthetic_samples(language, config.heldout_samples, "heldout")
     # with several processes each measures the same accuracy on its own devices
     eval_mesh = make_mesh(jax.local_devices()) if distributed.process_count() > 1 else mesh
@@ -382,11 +419,12 @@ def train_navigation(
     def after_call(s: ppo.TrainingState) -> dict:
         nonlocal best, best_l2mm
         record = heldout_accuracy(s.params.policy["l2mm"])
-        if validate is None:
+        call = int(jax.device_get(s.env_steps)) // config.ppo.steps_per_call - 1
+        if validate is None or not validation_due(call, config):
             return record
         l2mm = jax.device_get(s.params.policy["l2mm"])
         record.update(validate(l2mm))
-        candidate = {"call": int(jax.device_get(s.env_steps)) // config.ppo.steps_per_call - 1,
+        candidate = {"call": call,
                      "validation/success": record["validation/success"],
                      "validation/spl": record["validation/spl"],
                      "heldout_drop_points": drop_points(record)}  # fmt: skip
@@ -398,10 +436,9 @@ def train_navigation(
                 f"{candidate['validation/success']:.3f}, SPL {candidate['validation/spl']:.3f})")  # fmt: skip
         return record
 
-    loss = make_loss(networks, config, language, synthetic)
     state, run = ppo_loop.run_calls(
-        out, state, env_fns, networks, optimizer, config.ppo, mesh, log=log, loss=loss,
-        max_seconds=max_seconds, after_call=after_call,
+        out, trainer.state, trainer.env_fns, trainer.networks, trainer.optimizer, config.ppo, mesh,
+        log=log, loss=trainer.loss, max_seconds=max_seconds, after_call=after_call,
     )  # fmt: skip
     if validate is None:  # keep the last call's parameters
         best_l2mm = jax.device_get(state.params.policy["l2mm"])

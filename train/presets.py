@@ -101,14 +101,16 @@ class LanguageConfig:
     word_dropout: float = 0.1
 
     def __post_init__(self):
-        if self.compute_dtype not in ("auto", "float32", "bfloat16"):
-            raise ConfigError(
-                f"compute_dtype must be auto, float32 or bfloat16, got {self.compute_dtype!r}"
-            )
+        check_compute_dtype(self.compute_dtype)
         if self.l2mm.max_len < 64:
             raise ConfigError(f"l2mm.max_len must be at least 64, got {self.l2mm.max_len}")
         if not 0.0 < self.data.val_fraction < 1.0:
             raise ConfigError(f"data.val_fraction must be in (0, 1), got {self.data.val_fraction}")
+
+
+def check_compute_dtype(name: str) -> None:
+    if name not in ("auto", "float32", "bfloat16"):
+        raise ConfigError(f"compute_dtype must be auto, float32 or bfloat16, got {name!r}")
 
 
 _TINY_L2MM = dataclasses.replace(SIZES["tiny"], max_len=64)
@@ -250,9 +252,14 @@ class NavigationConfig:
             keeps the parameters with the highest validation success, ties broken by
             SPL (the pretrained ones until a call beats them); 0 keeps the last call's
             parameters.
+        validation_every: validate after every this many calls (and after the last),
+            since a validation costs as much as a fifth of a call on a GPU.
         max_grounding_drop_points: a call whose synthetic held-out mission accuracy
             is more than this many points below the pretrained model's is not
             eligible as the best.
+        compute_dtype: the L2MM's matmul dtype in the rollouts and the updates, as the
+            language stage's (``auto``: bfloat16 on GPU/TPU); params stay float32, and
+            validation and the held-out accuracy compute in float32, as the runtime does.
     """
 
     nav: NavConfig = NavConfig(kinematic=False)
@@ -275,7 +282,14 @@ class NavigationConfig:
     heldout_samples: int = 5_000
     init_log_std: float = -2.3
     validation_scenes_per_scenario: int = 32
+    validation_every: int = 1
     max_grounding_drop_points: float = 0.5
+    compute_dtype: str = "auto"
+
+    def __post_init__(self):
+        check_compute_dtype(self.compute_dtype)
+        if self.validation_every < 1:
+            raise ConfigError(f"validation_every must be at least 1, got {self.validation_every}")
 
 
 NAVIGATION_PRESETS: dict[str, NavigationConfig] = {

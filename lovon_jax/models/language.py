@@ -41,6 +41,10 @@ class LanguageModels:
     def ioe_max_len(self) -> int:
         return self.ioe.config.max_len
 
+    def with_dtype(self, dtype: Any) -> LanguageModels:
+        """The same networks computing their matmuls in ``dtype`` (same params)."""
+        return dataclasses.replace(self, l2mm=self.l2mm.clone(dtype=dtype), ioe=self.ioe.clone(dtype=dtype))
+
 
 def build_models(
     vocab_size: int,
