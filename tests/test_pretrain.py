@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import jax
+import jax.numpy as jnp
 
 from lovon_jax.config import apply_overrides
 from lovon_jax.train import checkpoint
@@ -139,3 +140,16 @@ def test_data_parallel_on_two_cpu_devices(tmp_path: Path) -> None:
     # Reduction order differs between 1 and 2 devices; Adam amplifies it a little
     # (25 steps at lr 3e-3 move parameters by ~0.07; they agree to ~1e-4).
     assert report["max_param_diff"] < 5e-4
+
+
+def test_params_saved_on_a_gpu_load_on_this_machine(tmp_path: Path) -> None:
+    """A GPU run's best/ names its arrays' device (cuda:0); loading it on a CPU machine
+    gives the same values as NumPy instead of refusing the unknown device."""
+    params = {"l2mm": {"kernel": jnp.arange(6.0).reshape(2, 3)}, "ioe": {"bias": jnp.ones(4)}}
+    checkpoint.save_params(tmp_path / "best", params)
+    sharding = tmp_path / "best" / "_sharding"
+    on_gpu = json.dumps({"sharding_type": "SingleDeviceSharding", "device_str": "cuda:0"})
+    sharding.write_text(json.dumps({name: on_gpu for name in json.loads(sharding.read_text())}))
+    loaded = checkpoint.load_params(tmp_path / "best")
+    np.testing.assert_array_equal(loaded["l2mm"]["kernel"], params["l2mm"]["kernel"])
+    np.testing.assert_array_equal(loaded["ioe"]["bias"], params["ioe"]["bias"])

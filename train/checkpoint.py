@@ -78,14 +78,13 @@ def save_params(path: Path, params: Any) -> None:
 
 
 def load_params(path: Path) -> Any:
+    """Parameters saved by :func:`save_params`, as NumPy arrays whatever devices saved
+    them: left to itself Orbax puts each array back on the device named in the file
+    (``cuda:0``), which a CPU machine, or another process, does not have."""
     path = Path(path).absolute()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no parameters saved here")
     checkpointer = ocp.StandardCheckpointer(**_this_process_only())
-    if not _this_process_only():
-        return checkpointer.restore(path)
-    # Several processes: NumPy arrays (left alone, Orbax would place them on the devices
-    # the saving process used, which may belong to another process here).
     metadata = checkpointer.metadata(path)
     metadata = getattr(metadata, "item_metadata", metadata)
     return checkpointer.restore(path, jax.tree.map(lambda m: np.zeros(m.shape, m.dtype), metadata))
