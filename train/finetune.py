@@ -16,11 +16,12 @@ where w_imitation is annealed linearly from ``imitation_start`` to
 ``imitation_end`` over the run. The IOE is not trained here (it reads the
 instruction only); it is carried into the stage's parameters unchanged. After
 every call the synthetic held-out accuracy of the L2MM is measured and logged next
-to the pretrained model's, and so is its success on validation scenes (train split,
-seeds the training pool does not use): the stage's result is the best of the
-pretrained L2MM and every call's, by validation success (then SPL) among those whose grounding
-stayed within ``max_grounding_drop_points``, so a fine-tuning that goes wrong falls
-back to what it started from instead of handing on its last parameters.
+to the pretrained model's, and after every ``validation_every``-th its success on
+validation scenes (train split, seeds the training pool does not use): the stage's
+result is the best of the pretrained L2MM and every validated call's, by validation
+success (then SPL) among those whose grounding stayed within
+``max_grounding_drop_points``, so a fine-tuning that goes wrong falls back to what it
+started from instead of handing on its last parameters.
 
 The run directory: ``config.json`` (stage "navigation", robot, the language run it
 started from), ``metrics.jsonl``, ``tb/``, ``checkpoints/``, ``best/`` (the

@@ -252,8 +252,9 @@ class NavigationConfig:
             keeps the parameters with the highest validation success, ties broken by
             SPL (the pretrained ones until a call beats them); 0 keeps the last call's
             parameters.
-        validation_every: validate after every this many calls (and after the last),
-            since a validation costs as much as a fifth of a call on a GPU.
+        validation_every: validate after every this many calls (and after the last):
+            on an H200 a validation (160 scenes to their time limit) takes 8 s, half
+            of a gpu-preset call.
         max_grounding_drop_points: a call whose synthetic held-out mission accuracy
             is more than this many points below the pretrained model's is not
             eligible as the best.
@@ -311,8 +312,9 @@ NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
         grounding_batch=64, grounding_samples=20_000, heldout_samples=2_000,
         validation_scenes_per_scenario=12,
     ),
-    "gpu": NavigationConfig(),
-    "paper": NavigationConfig(ppo=dataclasses.replace(NavigationConfig().ppo, num_timesteps=60_000_000)),
+    "gpu": NavigationConfig(validation_every=2),
+    "paper": NavigationConfig(ppo=dataclasses.replace(NavigationConfig().ppo, num_timesteps=60_000_000),
+                              validation_every=2),
 }  # fmt: skip
 
 
