@@ -212,8 +212,9 @@ def test_validation_runs_every_k_calls_and_after_the_last() -> None:
     due = [c for c in range(calls) if validation_due(c, config)]
     assert due[:3] == [3, 7, 11] and due[-1] == calls - 1
     assert len(due) == calls // 4 + (calls % 4 > 0)
-    every = apply_overrides(navigation_preset("gpu"), [])
+    every = apply_overrides(navigation_preset("gpu"), ["validation_every=1"])
     assert all(validation_due(c, every) for c in range(calls))
+    assert navigation_preset("gpu").validation_every == 2 and navigation_preset("test").validation_every == 1
     with pytest.raises(ConfigError, match="validation_every"):
         apply_overrides(navigation_preset("gpu"), ["validation_every=0"])
 
