@@ -13,7 +13,11 @@
 # Room: the device takes 64 MiB of working tree and carries. The tree (20.0 MB with
 # bundles/go2-gpu) and the wheels (38.9 MB) leave no room for a language.tgz of the base
 # L2MM (12.9 MB): without CARRIED the language stage is trained again (10 epochs: about 3
-# minutes on an H100).
+# minutes on an H100). To fine-tune a finished language stage instead, export it as a
+# float16 bundle (`lovon export LANGUAGE_RUN --out .carry/pretrained --robot go2 --weights
+# float16`, 7.7 MB), drop the wheels of pyopengl and glfw (rendering only: 3.4 MB), carry
+# both and run `lovon train navigation --from .carry/pretrained --preset gpu ...` on the
+# device (docs/benchmarks.md, "Eleventh session").
 set -uo pipefail
 export PYTHONUNBUFFERED=1
 OUT=${OUT:-/tmp/out}
