@@ -15,6 +15,7 @@ one does.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -58,6 +59,10 @@ def test_bundle_holds_every_part(bundle_dir: Path, language_run: Path) -> None:
     for name, digest in manifest["files"].items():
         assert bundle_lib.sha256_file(bundle_dir / name) == digest
     assert set(bundle_lib.REQUIRED_FILES) <= set(manifest["files"])
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in (bundle_lib.L2MM_FILE, bundle_lib.IOE_FILE):  # readable as any file written here
+        assert (bundle_dir / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
     assert "locomotion/policy.safetensors" in manifest["files"]
     assert not list(bundle_dir.rglob("*.pkl")) and not list(bundle_dir.rglob("*.pickle"))
     loaded = bundle_lib.load_bundle(bundle_dir)

@@ -225,7 +225,7 @@ def write_bundle(
     Raises:
         ValueError: Unknown ``weights``, or a tensor float16 cannot hold.
     """
-    from safetensors.numpy import save_file
+    from safetensors.numpy import save
 
     if weights not in WEIGHTS:
         raise ValueError(f"weights must be one of {WEIGHTS}, got {weights!r}")
@@ -237,7 +237,7 @@ def write_bundle(
     for name in ONNX_FILES.values():  # an older bundle's, of other weights
         (out / name).unlink(missing_ok=True)
     for name, flat in tensors.items():
-        save_file(flat, str(out / name))
+        (out / name).write_bytes(save(flat))  # save_file would make it owner-only (0600)
     _write_json(out / TOKENIZER_FILE, {"tokens": list(tokenizer.tokens)})
     _write_json(out / CLASSES_FILE, vocab.to_json()["classes"])
     _write_json(out / VOCAB_FILE, vocab.to_json())

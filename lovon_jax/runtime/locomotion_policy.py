@@ -110,7 +110,7 @@ def save_policy(
     meta: dict[str, Any],
 ) -> Path:
     """Writes ``policy.safetensors`` and ``policy.json`` (with the tensors' SHA-256)."""
-    from safetensors.numpy import save_file
+    from safetensors.numpy import save
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -120,7 +120,7 @@ def save_policy(
         tensors[f"layer_{i}/bias"] = bias
     tensors = {k: np.ascontiguousarray(v, np.float32) for k, v in tensors.items()}
     tmp = directory / (TENSORS_FILE + ".tmp")
-    save_file(tensors, str(tmp))
+    tmp.write_bytes(save(tensors))  # save_file would make the file owner-only (0600)
     tmp.replace(directory / TENSORS_FILE)
     full_meta = {
         "format": FORMAT,
