@@ -90,7 +90,6 @@ def measure(overrides: list[str], calls: int, split: bool) -> dict:
     }  # fmt: skip
     state = ppo.replicate(trainer.state, mesh)
     env_state, tracker = ppo.start_envs(trainer.env_fns, jax.random.PRNGKey(1), cfg.num_envs, mesh)
-
     rollout_s = time_rollouts(trainer, state, env_state, tracker, cfg) if split else None
     train_call = ppo.make_train_call(trainer.env_fns, trainer.networks, trainer.optimizer, cfg, mesh, trainer.loss)
     started = time.perf_counter()
