@@ -22,29 +22,14 @@ import jax
 import numpy as np
 from lovon_jax.envs.navigation import make_nav_env
 from lovon_jax.train import finetune, ppo
-from lovon_jax.train.bench import _device, format_table
-from lovon_jax.train.presets import language_preset, navigation_preset
-from lovon_jax.train.pretrain import LanguageRun, compute_dtype, load_language_run, make_mesh
+from lovon_jax.train.bench import _device, format_table, random_language_run, split_options, time_train_call
+from lovon_jax.train.presets import navigation_preset
+from lovon_jax.train.pretrain import compute_dtype, load_language_run, make_mesh
 
-from lovon_jax import text
 from lovon_jax.config import apply_overrides
-from lovon_jax.models import count_params, init_params
-from lovon_jax.models.language import build_models
-from lovon_jax.vocab import load_vocabulary
+from lovon_jax.models import count_params
 
-OPTIONS = ("preset", "robot", "language", "locomotion_policy")
-
-
-def random_language_run(preset: str) -> LanguageRun:
-    """A language run of ``preset``'s sizes with untrained params (a call costs the same)."""
-    config = language_preset(preset)
-    vocab = load_vocabulary(config.classes)
-    tokenizer = text.Tokenizer.from_vocabulary(vocab)
-    models = build_models(tokenizer.vocab_size, text.class_tokens(tokenizer, vocab.class_names),
-                          config.l2mm, config.ioe)  # fmt: skip
-    params = {"l2mm": init_params(models.l2mm, jax.random.PRNGKey(0)),
-              "ioe": init_params(models.ioe, jax.random.PRNGKey(1))}  # fmt: skip
-    return LanguageRun(None, config, vocab, tokenizer, models, params)
+OPTIONS = {"preset": "gpu", "robot": "go2", "language": None, "locomotion_policy": None}
 
 
 def time_rollouts(trainer, state, env_state, tracker, cfg) -> float:
@@ -66,9 +51,7 @@ def time_rollouts(trainer, state, env_state, tracker, cfg) -> float:
 
 
 def measure(overrides: list[str], calls: int, split: bool) -> dict:
-    options = {"preset": "gpu", "robot": "go2", "language": None, "locomotion_policy": None}
-    fields = [item for item in overrides if item.partition("=")[0] not in OPTIONS]
-    options.update(item.partition("=")[::2] for item in overrides if item not in fields)
+    options, fields = split_options(overrides, OPTIONS)
     config = apply_overrides(navigation_preset(options["preset"]), fields)
     if options["language"]:
         language = load_language_run(options["language"])
@@ -92,17 +75,9 @@ def measure(overrides: list[str], calls: int, split: bool) -> dict:
     env_state, tracker = ppo.start_envs(trainer.env_fns, jax.random.PRNGKey(1), cfg.num_envs, mesh)
     rollout_s = time_rollouts(trainer, state, env_state, tracker, cfg) if split else None
     train_call = ppo.make_train_call(trainer.env_fns, trainer.networks, trainer.optimizer, cfg, mesh, trainer.loss)
-    started = time.perf_counter()
-    state, env_state, tracker, metrics = train_call(state, env_state, tracker)
-    jax.block_until_ready(metrics)
-    results["jit_and_first_call_s"] = round(time.perf_counter() - started, 2)
-    started = time.perf_counter()
-    for _ in range(calls):
-        state, env_state, tracker, metrics = train_call(state, env_state, tracker)
-    jax.block_until_ready(metrics)
-    call_s = (time.perf_counter() - started) / calls
+    jit_s, call_s, metrics = time_train_call(train_call, state, env_state, tracker, calls)
     results.update({
-        "call_s": round(call_s, 2), "env_steps_per_s": round(cfg.steps_per_call / call_s),
+        "jit_and_first_call_s": round(jit_s, 2), "call_s": round(call_s, 2), "env_steps_per_s": round(cfg.steps_per_call / call_s),
         **({} if rollout_s is None else {"rollout_s_per_call": round(rollout_s, 2),
                                          "update_s_per_call": round(call_s - rollout_s, 2)}),
         "loss_finite": bool(np.isfinite(float(metrics["loss/total_loss"]))),

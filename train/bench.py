@@ -238,9 +238,7 @@ def bench_locomotion(overrides: list[str], calls: int = 3) -> dict:
 
     from lovon_jax.config import apply_overrides
 
-    options = {"robot": "go2", "preset": "gpu"}
-    fields = [item for item in overrides if item.partition("=")[0] not in options]
-    options.update(item.partition("=")[::2] for item in overrides if item not in fields)
+    options, fields = split_options(overrides, {"robot": "go2", "preset": "gpu"})
     config = apply_overrides(locomotion_preset(options["preset"], options["robot"]), fields)
     env = make_env(options["robot"], config.env)
     env_fns = locomotion.env_functions(env)
@@ -272,16 +270,55 @@ def bench_locomotion(overrides: list[str], calls: int = 3) -> dict:
     state = ppo.init_training_state(cfg, networks, env.observation_size, optimizer)
     state = ppo.replicate(state, mesh)
     train_call = ppo.make_train_call(env_fns, networks, optimizer, cfg, mesh)
+    jit_s, call_s, _ = time_train_call(train_call, state, env_state, tracker, calls)
+    results["ppo_jit_s"] = round(jit_s, 2)
+    results["ppo_steps_per_s"] = round(cfg.steps_per_call / call_s)
+    return results
+
+
+def random_language_run(preset: str):
+    """A language run of ``preset``'s sizes with untrained params (an L2MM step costs the
+    same as a trained one's)."""
+    import jax
+    from lovon_jax.train.presets import language_preset
+    from lovon_jax.train.pretrain import LanguageRun
+
+    from lovon_jax import text
+    from lovon_jax.models import init_params
+    from lovon_jax.models.language import build_models
+    from lovon_jax.vocab import load_vocabulary
+
+    config = language_preset(preset)
+    vocab = load_vocabulary(config.classes)
+    tokenizer = text.Tokenizer.from_vocabulary(vocab)
+    models = build_models(tokenizer.vocab_size, text.class_tokens(tokenizer, vocab.class_names),
+                          config.l2mm, config.ioe)  # fmt: skip
+    params = {"l2mm": init_params(models.l2mm, jax.random.PRNGKey(0)),
+              "ioe": init_params(models.ioe, jax.random.PRNGKey(1))}  # fmt: skip
+    return LanguageRun(None, config, vocab, tokenizer, models, params)
+
+
+def split_options(overrides: list[str], defaults: dict) -> tuple[dict, list[str]]:
+    """(the benchmark's own ``--set`` options over ``defaults``, the other items: preset fields)."""
+    fields = [item for item in overrides if item.partition("=")[0] not in defaults]
+    options = {**defaults, **dict(item.partition("=")[::2] for item in overrides if item not in fields)}
+    return options, fields
+
+
+def time_train_call(train_call, state, env_state, tracker, calls: int) -> tuple[float, float, dict]:
+    """(seconds of the compile and first call, seconds per call of the next ``calls``, the
+    last call's metrics) of a jitted ``ppo.make_train_call``."""
+    import jax
+
     started = time.perf_counter()
     state, env_state, tracker, metrics = train_call(state, env_state, tracker)
     jax.block_until_ready(metrics)
-    results["ppo_jit_s"] = round(time.perf_counter() - started, 2)
+    jit_s = time.perf_counter() - started
     started = time.perf_counter()
     for _ in range(calls):
         state, env_state, tracker, metrics = train_call(state, env_state, tracker)
     jax.block_until_ready(metrics)
-    results["ppo_steps_per_s"] = round(calls * cfg.steps_per_call / (time.perf_counter() - started))
-    return results
+    return jit_s, (time.perf_counter() - started) / calls, metrics
 
 
 def bench_navigation(overrides: list[str]) -> dict:

@@ -8,7 +8,6 @@ step's cost does not depend on which scene it is).
 
 from __future__ import annotations
 
-import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -31,26 +30,15 @@ def _options(overrides: list[str]) -> dict:
 
 def _l2mm(language: str | None):
     """(policy, label): a trained run's L2MM, or a random base-size one (same cost)."""
-    import jax
     from lovon_jax.envs import navigation as nav
-
-    from lovon_jax import text
-    from lovon_jax.models import SIZES, init_params
-    from lovon_jax.models.language import build_models
-    from lovon_jax.vocab import load_vocabulary
+    from lovon_jax.train.bench import random_language_run
+    from lovon_jax.train.pretrain import load_language_run
 
     if language is not None:
-        from lovon_jax.train.pretrain import load_language_run
-
         run = load_language_run(language)
         return nav.make_l2mm_policy(run.models, run.params), str(language)
-    vocab = load_vocabulary()
-    tokenizer = text.Tokenizer.from_vocabulary(vocab)
-    models = build_models(tokenizer.vocab_size, text.class_tokens(tokenizer, vocab.class_names),
-                          dataclasses.replace(SIZES["base"], max_len=64), SIZES["ioe"])  # fmt: skip
-    params = {"l2mm": init_params(models.l2mm, jax.random.PRNGKey(0)),
-              "ioe": init_params(models.ioe, jax.random.PRNGKey(1))}  # fmt: skip
-    return nav.make_l2mm_policy(models, params), "random base-size L2MM"
+    run = random_language_run("gpu")  # the gpu preset's: base size, the 80 COCO classes
+    return nav.make_l2mm_policy(run.models, run.params), "random base-size L2MM"
 
 
 def _time(env, policy, scenes, envs: int, steps: int) -> float:
