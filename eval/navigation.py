@@ -25,7 +25,7 @@ default_headless_gl()  # before anything imports mujoco: the video renders offsc
 
 from lovon_jax import rules, text
 from lovon_jax.runtime import bundle as bundle_lib
-from lovon_jax.runtime.locomotion_policy import META_FILE, load_policy
+from lovon_jax.runtime.locomotion_policy import META_FILE, policy_robot
 
 SCENARIO_SECONDS = {"static": 60.0, "multigoal": 60.0, "moving": 50.0, "displaced": 60.0, "pushed": 60.0}
 TRACKING_STEPS = 500  # the Gym-Unreal protocol's episode (50 s at 10 Hz)
@@ -101,7 +101,7 @@ class PolicyChoice:
 
 def _bundle_policy_for(directory: Path, robot: str) -> Path | None:
     """A bundle's locomotion policy when it drives ``robot`` (else the robot's shipped one)."""
-    return directory if load_policy(directory).robot == robot else None
+    return directory if policy_robot(directory) == robot else None
 
 
 def episode_seconds(scenario: str, max_subgoals: int) -> float:

@@ -88,7 +88,7 @@ def find_parts(run: str | Path, robot: str | None = None) -> RunParts:
     policy = run / "locomotion" / "policy"
     policy = policy if (policy / locomotion_policy.META_FILE).is_file() else None
     if policy is not None:
-        policy_robot = json.loads((policy / locomotion_policy.META_FILE).read_text()).get("robot")
+        policy_robot = locomotion_policy.policy_robot(policy)
         if robot is not None and policy_robot != robot:
             raise ValueError(
                 f"{policy} is a {policy_robot!r} policy but --robot is {robot!r}"

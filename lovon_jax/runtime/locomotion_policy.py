@@ -185,6 +185,11 @@ def load_policy(directory: str | Path) -> LocomotionPolicy:
     return LocomotionPolicy(kernels, biases, obs_mean, obs_std, meta)
 
 
+def policy_robot(directory: str | Path) -> str | None:
+    """The robot a saved policy drives, from its ``policy.json`` alone (no tensors read)."""
+    return json.loads((Path(directory) / META_FILE).read_text()).get("robot")
+
+
 def robot_meta(robot: str) -> dict[str, Any]:
     """The ``policy.json`` robot facts a trainer writes, from the robot's spec."""
     from lovon_jax import robots
