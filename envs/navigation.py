@@ -75,6 +75,9 @@ class NavRewardConfig:
             speed in a running step (input state running, as the rules label motion).
             The instructed speed is the user's; without this term the time reward and
             the discount taught fine-tuned L2MMs to walk 8-14 % faster than told.
+        tracking: per second a followed target (a moving person) is out of the
+            Gym-Unreal tracking sector: the protocol's SR measures keeping it there,
+            which progress and success (reached once) do not pay for.
     """
 
     progress: float = 1.0
@@ -84,6 +87,7 @@ class NavRewardConfig:
     fall: float = -10.0
     false_success: float = -2.0
     speed: float = -5.0
+    tracking: float = -1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -484,9 +488,10 @@ class NavEnv:
         stats["speed_error_sum"] += speed_error
         goal = state.scene.goal_object[k]
         progress = view.distance - jnp.linalg.norm(state.scene.object_pos[goal, :2] - pose[:2])
+        out_of_view = state.scene.follow[k] & ~view.in_sector
         reward = (r.progress * progress + r.success * f(good) + r.time * c.control_dt
                   + r.collision * f(collided) + r.fall * f(fell) + r.false_success * f(bad)
-                  + r.speed * speed_error * c.control_dt)  # fmt: skip
+                  + (r.speed * speed_error + r.tracking * f(out_of_view)) * c.control_dt)  # fmt: skip
         return stats, reward
 
 

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from lovon_jax import rules
 from lovon_jax.config import ConfigError, apply_overrides, from_dict
 from lovon_jax.train.l2mm_policy import ACTION_SIZE, PARAM_SIZE, HybridDistribution
 from lovon_jax.train.presets import navigation_preset
@@ -202,6 +203,32 @@ def test_bfloat16_compute_gives_the_float32_loss_closely(minibatch_and_parts) ->
     np.testing.assert_allclose(totals[jnp.bfloat16], totals[jnp.float32], rtol=0.05)
     with pytest.raises(ConfigError, match="compute_dtype"):
         apply_overrides(navigation_preset("test"), ["compute_dtype=float16"])
+
+
+def test_the_speed_hold_is_an_l1_on_the_mean_speed_of_running_steps(minibatch_and_parts) -> None:
+    """Only running steps count; the term's gradient keeps its size at a small offset
+    (an L1), and make_loss adds it with its weight."""
+    from lovon_jax.train import finetune
+
+    obs = {"mission_in": jnp.asarray([rules.RUNNING, rules.RUNNING, rules.SEARCHING_1, rules.SUCCESS]),
+           "speed_c": jnp.asarray([50, 30, 50, 50])}  # fmt: skip
+    loc = jnp.asarray([[0.55, 0.0, 0.3], [0.29, 0.1, 0.0], [0.0, 0.0, 0.5], [0.0, 0.0, 0.0]])
+    held = finetune.speed_hold(loc, obs)
+    assert float(held["offset"]) == pytest.approx((0.05 - 0.01) / 2, abs=1e-6)
+    assert float(held["error"]) == pytest.approx((0.05 + 0.01) / 2, abs=1e-6)
+    assert float(held["loss"]) == pytest.approx((0.05 + 0.01) / 4, abs=1e-6)
+    grad = jax.grad(lambda x: finetune.speed_hold(x, obs)["loss"])(loc)
+    np.testing.assert_allclose(grad[:, 0], [0.25, -0.25, 0.0, 0.0], atol=1e-6)
+    assert not np.any(np.asarray(grad[:, 1:]))
+
+    config, language, trainer, minibatch, synthetic = minibatch_and_parts
+    key, totals = jax.random.PRNGKey(4), {}
+    for weight in (0.0, 2.0):
+        weighted = apply_overrides(config, [f"speed_hold_weight={weight}"])
+        totals[weight], metrics = finetune.make_loss(trainer.networks, weighted, language.models, synthetic)(
+            trainer.state.params, minibatch, key, 0)  # fmt: skip
+    assert float(metrics["speed_hold_loss"]) > 0
+    np.testing.assert_allclose(totals[2.0] - totals[0.0], 2.0 * metrics["speed_hold_loss"], rtol=1e-4)
 
 
 def test_validation_runs_every_k_calls_and_after_the_last() -> None:

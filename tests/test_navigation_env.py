@@ -64,6 +64,27 @@ def test_running_off_the_instructed_speed_costs_reward(kinematic) -> None:
     assert float(charged.reward - uncharged.reward) == pytest.approx(expected, abs=1e-5)
 
 
+def test_a_followed_person_out_of_the_tracking_sector_costs_reward() -> None:
+    batch, _ = scenes.generate_scenes("go2", "heldout", "moving", 1, 0, VOCAB, TOKENIZER)
+    scene = _single(batch)
+    assert bool(scene.follow[0])
+    person = np.asarray(scene.object_pos[int(scene.goal_object[0]), :2])
+    start = np.asarray(scene.start)
+    toward = float(np.arctan2(*(person - start[:2])[::-1]))
+    still = nav.NavAction(jnp.zeros(3), jnp.int32(rules.SEARCHING_1), jnp.int32(0))
+    reward = {}
+    for charged in (True, False):
+        rewards = nav.NavRewardConfig() if charged else nav.NavRewardConfig(tracking=0.0)
+        env = nav.make_nav_env("go2", nav.NavConfig(rewards=rewards))
+        for facing, yaw in ((True, toward), (False, toward + np.pi)):
+            state = env.reset(scene.replace(start=jnp.asarray([start[0], start[1], yaw])), jax.random.PRNGKey(0))
+            reward[charged, facing] = float(jax.jit(env.step)(state, still).reward)
+    # facing the person costs nothing; turned away costs `tracking` per second
+    assert reward[True, True] == pytest.approx(reward[False, True], abs=1e-6)
+    expected = nav.NavRewardConfig().tracking * nav.NavConfig().control_dt
+    assert reward[True, False] - reward[False, False] == pytest.approx(expected, abs=1e-5)
+
+
 def test_the_first_observation_is_a_new_mission(kinematic) -> None:
     env, batch, _, _ = kinematic
     state = env.reset(jax.tree.map(lambda x: jnp.asarray(x[0]), batch), jax.random.PRNGKey(1))

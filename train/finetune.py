@@ -11,6 +11,8 @@ MJX, or the kinematic base) and minimises, per minibatch,
                                                   states the policy visited (DAgger)
     + w_grounding * (β·MSE + CE + CE)             on a batch of synthetic samples,
                                                   so the language grounding stays
+    + w_speed * |mean vx − instructed speed|      on the visited running steps: the
+                                                  user's speed holds (speed_hold_weight)
 
 where w_imitation is annealed linearly from ``imitation_start`` to
 ``imitation_end`` over the run. The IOE is not trained here (it reads the
@@ -60,6 +62,7 @@ from lovon_jax.envs.navigation_rollout import make_rollout
 from lovon_jax.eval.metrics import spl
 
 from lovon_jax import config as config_lib
+from lovon_jax import rules
 from lovon_jax.models.language import LanguageModels, l2mm_forward
 
 from . import checkpoint, distributed, ppo, ppo_loop
@@ -194,6 +197,23 @@ def supervised_terms(out: dict, motion, mission, search, beta: float) -> dict:
     }
 
 
+def speed_hold(loc: jax.Array, obs: dict) -> dict:
+    """The policy mean's forward speed against the instruction's on running steps:
+    ``loss`` (|offset| averaged over all samples, zero on the others), and the mean
+    ``offset`` and ``error`` over the running steps, to watch.
+
+    The env charges the sampled command's speed error, but PPO optimises the return of
+    the Gaussian policy: under its exploration noise (σ ≈ 0.09 m/s) the expected |error|
+    grows only quadratically with the mean's offset, while arriving sooner (the time
+    reward, the discount) pays linearly, so PPO walks faster than told (+0.039 m/s in
+    the 20-call gpu fine-tune). An L1 on the mean has a full-size gradient at any offset."""
+    running = (obs["mission_in"] == rules.RUNNING).astype(jnp.float32)
+    offset = (loc[..., 0] - obs["speed_c"] / 100.0) * running
+    count = jnp.maximum(jnp.sum(running), 1.0)
+    return {"loss": jnp.mean(jnp.abs(offset)), "offset": jnp.sum(offset) / count,
+            "error": jnp.sum(jnp.abs(offset)) / count}
+
+
 def make_loss(networks, config: NavigationConfig, models: LanguageModels, synthetic: dict):
     """PPO + annealed imitation of the teacher + grounding on synthetic samples.
 
@@ -225,16 +245,19 @@ def make_loss(networks, config: NavigationConfig, models: LanguageModels, synthe
         grounding = supervised_terms(l2mm_forward(models, params.policy["l2mm"], batch),
                                      batch["motion"], batch["mission_out"], batch["search_out"],
                                      config.beta)  # fmt: skip
+        speed = speed_hold(loc, obs)
         # the value loss always trains the critic; the policy terms are weighted, and
         # off while the critic warms up
         policy_terms = ppo_total - metrics["v_loss"]
         w_reinforcement = config.reinforcement_weight * (iteration >= warmup_iterations)
         total = (w_reinforcement * policy_terms + metrics["v_loss"]
-                 + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"])  # fmt: skip
+                 + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"]
+                 + config.speed_hold_weight * speed["loss"])  # fmt: skip
         metrics = {**metrics, "total_loss": total, "imitation_weight": w_imitation,
                    "reinforcement_weight": w_reinforcement,
                    **{f"imitation_{k}": v for k, v in imitation.items()},
-                   **{f"grounding_{k}": v for k, v in grounding.items()}}  # fmt: skip
+                   **{f"grounding_{k}": v for k, v in grounding.items()},
+                   **{f"speed_hold_{k}": v for k, v in speed.items()}}  # fmt: skip
         return total, metrics
 
     return loss

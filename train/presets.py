@@ -242,6 +242,9 @@ class NavigationConfig:
         imitation_start, imitation_end: weight of the imitation term, annealed
             linearly over the run.
         grounding_weight: weight of the supervised term on synthetic samples.
+        speed_hold_weight: weight of an L1 term on the L2MM's mean forward speed
+            against the instruction's on the visited running steps
+            (``finetune.speed_hold``: the env's speed reward alone did not hold it).
         grounding_batch: synthetic samples per minibatch.
         grounding_samples: synthetic training samples drawn for it.
         heldout_samples: synthetic held-out samples measured after every call.
@@ -278,6 +281,7 @@ class NavigationConfig:
     imitation_start: float = 1.0
     imitation_end: float = 0.1
     grounding_weight: float = 1.0
+    speed_hold_weight: float = 1.0
     grounding_batch: int = 256
     grounding_samples: int = 100_000
     heldout_samples: int = 5_000
