@@ -103,6 +103,39 @@ def test_best_is_the_highest_validation_success_then_spl(navigation_run, languag
     assert score(validate(load_language_run(out).params["l2mm"])) == score(best) == max(scores)
 
 
+def test_a_resume_keeps_the_best_record_only_while_it_describes_best(navigation_run, language_run: Path,
+                                                                     tmp_path: Path) -> None:  # fmt: skip
+    """best.json carries the digest of best/: a resume reuses its validation figures,
+    and validates best/ again when the record is not (or no longer) its own."""
+    import shutil
+
+    from lovon_jax.train import finetune
+    from lovon_jax.train.pretrain import load_language_run
+
+    out = tmp_path / "run"
+    shutil.copytree(navigation_run[0], out, ignore=shutil.ignore_patterns("checkpoints", "tb"))
+    language, saved = load_language_run(language_run), json.loads((out / "best.json").read_text())
+    best_l2mm = finetune.checkpoint.load_params(out / "best")["l2mm"]
+    assert saved["params_sha256"] == finetune.params_digest(best_l2mm)
+
+    def refuse(_params):
+        raise AssertionError("validated again although best.json describes best/")
+
+    record, _ = finetune.start_best(out, language, refuse)
+    assert record == saved
+    validated = []
+
+    def validate(params):
+        validated.append(finetune.params_digest(params))
+        return {"validation/success": 0.25, "validation/spl": 0.125}
+
+    stale = {**saved, "params_sha256": "0" * 64}  # best/ written, then killed before its record
+    (out / "best.json").write_text(json.dumps(stale))
+    record, params = finetune.start_best(out, language, validate)
+    assert validated == [saved["params_sha256"]] and record["validation/success"] == 0.25
+    assert record["call"] == saved["call"] and json.loads((out / "best.json").read_text()) == record
+
+
 def test_a_call_replaces_the_best_only_if_better_and_grounded() -> None:
     from lovon_jax.train.finetune import replaces_best
 

@@ -36,6 +36,7 @@ policy) from its own disk.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from collections.abc import Callable
@@ -323,25 +324,42 @@ def replaces_best(best: dict, candidate: dict, max_drop_points: float) -> bool:
 
 def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
     """(record, L2MM params) of the best so far, the same on every process: a resumed
-    run's ``best/``, else the pretrained L2MM (call -1, saved as ``best/``). Its
-    validation success is measured again, so the record describes these params even
-    if a run was killed between writing ``best/`` and ``best.json``."""
+    run's ``best/``, else the pretrained L2MM (call -1, saved as ``best/``). A resumed
+    record is kept when its digest matches ``best/`` (a GPU re-measure costs about a
+    minute per resumed command); without a match (a run killed between writing
+    ``best/`` and ``best.json``, or an older record) the params are validated again."""
     record, params = {"call": -1, "heldout_drop_points": 0.0}, language.params["l2mm"]
     if distributed.is_primary() and (out / "best.json").exists():
         record = json.loads((out / "best.json").read_text())
         params = checkpoint.load_params(out / "best")["l2mm"]
-    call, drop, params = distributed.from_primary(
-        (np.int32(record["call"]), np.float32(record["heldout_drop_points"]), params))
-    record = {"call": int(call), **validate(params), "heldout_drop_points": float(drop)}
+        if record.get("params_sha256") != params_digest(params):
+            record = {"call": record["call"], "heldout_drop_points": record["heldout_drop_points"]}
+    record = distributed.share_from_primary(record)
+    params = distributed.from_primary(params)
+    if "validation/success" in record:  # resumed, and the record describes best/
+        return record, params
+    record = {**record, **validate(params), "params_sha256": params_digest(params)}
     if record["call"] < 0:  # a fresh run: the pretrained L2MM is the best so far
         distributed.run_on_primary(lambda: save_best(out, {"l2mm": params, "ioe": language.params["ioe"]}, record))
-    else:  # resumed: best/ is already there; only its record is brought up to date
+    else:  # best/ is already there; only its record is brought up to date
         distributed.run_on_primary(lambda: _write_best_record(out, record))
     return record, params
 
 
+def params_digest(params) -> str:
+    """sha256 of a parameter tree (each array's path, dtype, shape and bytes): whether
+    ``best/`` holds the params ``best.json`` describes."""
+    digest = hashlib.sha256()
+    for path, leaf in jax.tree_util.tree_flatten_with_path(params)[0]:
+        array = np.asarray(leaf)
+        digest.update(f"{jax.tree_util.keystr(path)} {array.dtype} {array.shape}".encode())
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()
+
+
 def save_best(out: Path, params: dict, record: dict) -> None:
-    """``best/`` (Orbax, written atomically) and then ``best.json`` describing it."""
+    """``best/`` (Orbax, written atomically) and then ``best.json`` describing it
+    (``record``, with the L2MM's ``params_sha256``)."""
     checkpoint.save_params(out / "best", params)
     _write_best_record(out, record)
 
@@ -453,9 +471,9 @@ def train_navigation(
                      "validation/spl": record["validation/spl"],
                      "heldout_drop_points": drop_points(record)}  # fmt: skip
         if replaces_best(best, candidate, config.max_grounding_drop_points):
-            best, best_l2mm = candidate, l2mm
+            best, best_l2mm = {**candidate, "params_sha256": params_digest(l2mm)}, l2mm
             distributed.run_on_primary(
-                lambda: save_best(out, {"l2mm": l2mm, "ioe": language.params["ioe"]}, candidate))
+                lambda: save_best(out, {"l2mm": l2mm, "ioe": language.params["ioe"]}, best))
             log(f"call {candidate['call'] + 1}: the best so far (validation success "
                 f"{candidate['validation/success']:.3f}, SPL {candidate['validation/spl']:.3f})")  # fmt: skip
         return record
