@@ -281,7 +281,7 @@ class NavigationConfig:
     imitation_start: float = 1.0
     imitation_end: float = 0.1
     grounding_weight: float = 1.0
-    speed_hold_weight: float = 1.0
+    speed_hold_weight: float = 5.0
     grounding_batch: int = 256
     grounding_samples: int = 100_000
     heldout_samples: int = 5_000
