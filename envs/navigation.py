@@ -76,8 +76,9 @@ class NavRewardConfig:
             The instructed speed is the user's; without this term the time reward and
             the discount taught fine-tuned L2MMs to walk 8-14 % faster than told.
         tracking: per second a followed target (a moving person) is out of the
-            Gym-Unreal tracking sector: the protocol's SR measures keeping it there,
-            which progress and success (reached once) do not pay for.
+            Gym-Unreal tracking sector, which the protocol's SR measures and progress
+            and success (reached once) do not pay for. Off: at −1 the gpu preset's
+            20-call fine-tune kept the SR where it was without it (0.61; docs/results.md).
     """
 
     progress: float = 1.0
@@ -87,7 +88,7 @@ class NavRewardConfig:
     fall: float = -10.0
     false_success: float = -2.0
     speed: float = -5.0
-    tracking: float = -1.0
+    tracking: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)

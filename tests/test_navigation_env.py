@@ -72,17 +72,15 @@ def test_a_followed_person_out_of_the_tracking_sector_costs_reward() -> None:
     start = np.asarray(scene.start)
     toward = float(np.arctan2(*(person - start[:2])[::-1]))
     still = nav.NavAction(jnp.zeros(3), jnp.int32(rules.SEARCHING_1), jnp.int32(0))
-    reward = {}
+    reward, cost = {}, -1.0
     for charged in (True, False):
-        rewards = nav.NavRewardConfig() if charged else nav.NavRewardConfig(tracking=0.0)
-        env = nav.make_nav_env("go2", nav.NavConfig(rewards=rewards))
+        env = nav.make_nav_env("go2", nav.NavConfig(rewards=nav.NavRewardConfig(tracking=cost if charged else 0.0)))
         for facing, yaw in ((True, toward), (False, toward + np.pi)):
             state = env.reset(scene.replace(start=jnp.asarray([start[0], start[1], yaw])), jax.random.PRNGKey(0))
             reward[charged, facing] = float(jax.jit(env.step)(state, still).reward)
     # facing the person costs nothing; turned away costs `tracking` per second
     assert reward[True, True] == pytest.approx(reward[False, True], abs=1e-6)
-    expected = nav.NavRewardConfig().tracking * nav.NavConfig().control_dt
-    assert reward[True, False] - reward[False, False] == pytest.approx(expected, abs=1e-5)
+    assert reward[True, False] - reward[False, False] == pytest.approx(cost * nav.NavConfig().control_dt, abs=1e-5)
 
 
 def test_the_first_observation_is_a_new_mission(kinematic) -> None:
