@@ -109,13 +109,13 @@ def test_a_resume_keeps_the_best_record_only_while_it_describes_best(navigation_
     and validates best/ again when the record is not (or no longer) its own."""
     import shutil
 
-    from lovon_jax.train import finetune
+    from lovon_jax.train import checkpoint, finetune
     from lovon_jax.train.pretrain import load_language_run
 
     out = tmp_path / "run"
     shutil.copytree(navigation_run[0], out, ignore=shutil.ignore_patterns("checkpoints", "tb"))
     language, saved = load_language_run(language_run), json.loads((out / "best.json").read_text())
-    best_l2mm = finetune.checkpoint.load_params(out / "best")["l2mm"]
+    best_l2mm = checkpoint.load_params(out / "best")["l2mm"]
     assert saved["params_sha256"] == finetune.params_digest(best_l2mm)
 
     def refuse(_params):
@@ -131,7 +131,7 @@ def test_a_resume_keeps_the_best_record_only_while_it_describes_best(navigation_
 
     stale = {**saved, "params_sha256": "0" * 64}  # best/ written, then killed before its record
     (out / "best.json").write_text(json.dumps(stale))
-    record, params = finetune.start_best(out, language, validate)
+    record, _ = finetune.start_best(out, language, validate)
     assert validated == [saved["params_sha256"]] and record["validation/success"] == 0.25
     assert record["call"] == saved["call"] and json.loads((out / "best.json").read_text()) == record
 
