@@ -203,6 +203,15 @@ def teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
     )  # fmt: skip
 
 
+def running_speed_offset(vx, obs: dict[str, jax.Array]):
+    """(running, offset): whether each step is a running one (input state running: the
+    rules label its motion [speed, 0, wz]) and its forward speed ``vx`` minus the
+    instruction's there (0 elsewhere). The env's speed reward and the fine-tune's speed
+    hold both measure this."""
+    running = obs["mission_in"] == rules.RUNNING
+    return running, jnp.where(running, vx - obs["speed_c"] / 100.0, 0.0)
+
+
 def make_l2mm_policy(models, params) -> Callable[[dict], NavAction]:
     """The pretrained L2MM as a batched policy (argmax states, predicted motion).
 
@@ -312,8 +321,8 @@ class NavEnv:
         pose, velocity, tilt, loco, collided, fell = self._move(state, command)
         scene, walked = self._move_objects(scene, state.step + 1, state.walked, pose)
         next_obs = self._observe(scene, executor, cls, box)
-        running = obs["mission_in"] == rules.RUNNING  # the motion label follows the input state
-        speed_error = jnp.where(running, jnp.abs(command[0] - scene.speed_c[k] / 100.0), 0.0)
+        running, offset = running_speed_offset(command[0], obs)
+        speed_error = jnp.abs(offset)
         stats, reward = self._account(state, events, executor, goal_view, pose, collided, fell, k,
                                       running, speed_error)  # fmt: skip
         terminated = fell

@@ -58,12 +58,12 @@ from lovon_jax.envs.navigation import (
     episode_success,
     make_l2mm_policy,
     make_nav_env,
+    running_speed_offset,
 )
 from lovon_jax.envs.navigation_rollout import make_rollout
 from lovon_jax.eval.metrics import spl
 
 from lovon_jax import config as config_lib
-from lovon_jax import rules
 from lovon_jax.models.language import LanguageModels, l2mm_forward
 
 from . import checkpoint, distributed, ppo, ppo_loop
@@ -208,9 +208,8 @@ def speed_hold(loc: jax.Array, obs: dict) -> dict:
     grows only quadratically with the mean's offset, while arriving sooner (the time
     reward, the discount) pays linearly, so PPO walks faster than told (+0.039 m/s in
     the 20-call gpu fine-tune). An L1 on the mean has a full-size gradient at any offset."""
-    running = (obs["mission_in"] == rules.RUNNING).astype(jnp.float32)
-    offset = (loc[..., 0] - obs["speed_c"] / 100.0) * running
-    count = jnp.maximum(jnp.sum(running), 1.0)
+    running, offset = running_speed_offset(loc[..., 0], obs)
+    count = jnp.maximum(jnp.sum(running), 1)
     return {"loss": jnp.mean(jnp.abs(offset)), "offset": jnp.sum(offset) / count,
             "error": jnp.sum(jnp.abs(offset)) / count}
 
