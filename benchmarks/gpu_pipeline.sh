@@ -9,7 +9,7 @@
 # (the baseline the fine-tuning must beat) unless the fine-tune kept it, and the bundle, the
 # summaries and the evaluations are tarred into $OUT (records.tgz, bundle.tgz). Usage on the
 # device machine, after the wheel install line:
-#   BUDGET_S=560 EPOCHS=10 EXTRA_SET="--set navigation.ppo.num_timesteps=8000000" bash benchmarks/gpu_pipeline.sh
+#   BUDGET_S=560 EPOCHS=10 bash benchmarks/gpu_pipeline.sh
 # Room: the device takes 64 MiB of working tree and carries. The tree (20.0 MB with
 # bundles/go2-gpu) and the wheels (38.9 MB) leave no room for a language.tgz of the base
 # L2MM (12.9 MB): without CARRIED the language stage is trained again (10 epochs: about 3

@@ -273,7 +273,7 @@ class NavigationConfig:
     scene_seed: int = 0
     ppo: PPOConfig = PPOConfig(num_envs=2048, unroll_length=32, num_minibatches=16,
                                learning_rate=1e-4, learning_rate_warmup=0.3, entropy_cost=1e-3, discounting=0.99,
-                               normalize_observations=False, num_timesteps=20_000_000,
+                               normalize_observations=False, num_timesteps=6_553_600,
                                iterations_per_call=5, value_hidden=(256, 256))  # fmt: skip
     beta: float = 10.0
     reinforcement_weight: float = 1.0
@@ -316,6 +316,9 @@ NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
         grounding_batch=64, grounding_samples=20_000, heldout_samples=2_000,
         validation_scenes_per_scenario=12,
     ),
+    # 20 calls: in two 20-call runs validation success was flat from the second call on
+    # (0.88-0.94, best at calls 8 and 16; docs/finetune.md, 2026-12-14), and the rate warm-up
+    # and the imitation anneal scale with the run, so each was a whole schedule.
     "gpu": NavigationConfig(validation_every=2),
     "paper": NavigationConfig(ppo=dataclasses.replace(NavigationConfig().ppo, num_timesteps=60_000_000),
                               validation_every=2),
