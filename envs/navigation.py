@@ -43,6 +43,7 @@ from flax import struct
 
 from lovon_jax import executor as ex
 from lovon_jax import robots, rules
+from lovon_jax.config import ConfigError
 
 from . import camera as cam
 from .navigation_rollout import make_rollout
@@ -50,7 +51,7 @@ from .scenes import ROBOT_RADIUS, Scene
 from .scenes_geometry import box_normals, circle_box_distance
 
 __all__ = ["NavAction", "NavConfig", "NavEnv", "NavRewardConfig", "NavState", "episode_success",
-           "make_l2mm_policy", "make_nav_env", "make_rollout", "rules_policy", "teacher_labels"]  # fmt: skip
+           "follow_teacher_labels", "make_l2mm_policy", "make_nav_env", "make_rollout", "rules_policy", "teacher_labels"]  # fmt: skip
 
 PERSON_CLEARANCE = 0.45  # m: a walking target keeps this far from the robot's footprint
 STAT_NAMES = (
@@ -112,6 +113,9 @@ class NavConfig:
         executor: the executor's success, timeout and re-arm settings.
         camera: the simulated detector.
         rewards: reward scales.
+        teacher: the labels ``state.teacher`` holds, which the fine-tune imitates:
+            ``rules`` (LOVON's, the dataset's labels) or ``follow`` (the rules with the
+            four departures that keep a walking person in view, ``follow_teacher_labels``).
     """
 
     kinematic: bool = True
@@ -127,6 +131,11 @@ class NavConfig:
     executor: ex.ExecutorConfig = dataclasses.field(default_factory=ex.ExecutorConfig)
     camera: cam.CameraConfig = dataclasses.field(default_factory=cam.CameraConfig)
     rewards: NavRewardConfig = dataclasses.field(default_factory=NavRewardConfig)
+    teacher: str = "rules"
+
+    def __post_init__(self):
+        if self.teacher not in TEACHERS:
+            raise ConfigError(f"unknown teacher {self.teacher!r}: choose one of {', '.join(TEACHERS)}")
 
     @property
     def episode_steps(self) -> int:
@@ -203,6 +212,43 @@ def teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
     )  # fmt: skip
 
 
+FOLLOW_SEARCH_YAW_RATE = 0.6  # rad/s: twice the rules' search turn
+
+
+def follow_teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
+    """The rules' labels with four departures that keep a walking person in view
+    (docs/navigation.md, "What an SR of 0.95 takes"; each a function of the L2MM's inputs):
+
+    * side memory: while running with the target in view, the search state names the box's
+      side (``had_searching_1`` right of centre, so rule 3's search turns right), so a loss
+      searches where the target went rather than alternating;
+    * a search that sees the target off-centre turns towards it (rule 7 keeps its way);
+    * searches turn at ``FOLLOW_SEARCH_YAW_RATE``;
+    * in ``success`` with the target in view, the running centring turn (the rules stand).
+    """
+    labels = teacher_labels(obs)
+    mission, search = labels.mission_state, labels.search_state
+    seen = (obs["detected_class"] == obs["target_class"]) & (obs["conf"] >= rules.MIN_CONFIDENCE_C)
+    right = obs["cx"] > rules.CENTRE_C
+    side = jnp.where(right, rules.HAD_SEARCHING_1, rules.HAD_SEARCHING_0)
+    search = jnp.where((mission == rules.RUNNING) & seen, side, search)
+    searching = (mission == rules.SEARCHING_1) | (mission == rules.SEARCHING_0)
+    towards = searching & seen & obs["same"]
+    mission = jnp.where(towards, jnp.where(right, rules.SEARCHING_0, rules.SEARCHING_1), mission)
+    search = jnp.where(towards, jnp.where(right, rules.HAD_SEARCHING_0, rules.HAD_SEARCHING_1), search)
+    m_in = obs["mission_in"]
+    wz = labels.motion[..., 2]
+    wz = jnp.where((m_in == rules.SEARCHING_1) | (m_in == rules.SEARCHING_0),
+                   wz * (FOLLOW_SEARCH_YAW_RATE / rules.SEARCH_YAW_RATE), wz)  # fmt: skip
+    centring = -rules.CENTRING_GAIN * (obs["cx"] - rules.CENTRE_C) / 100.0
+    wz = jnp.where((m_in == rules.SUCCESS) & seen, centring, wz)
+    return labels._replace(motion=labels.motion.at[..., 2].set(wz), mission_state=mission.astype(jnp.int32),
+                           search_state=search.astype(jnp.int32))  # fmt: skip
+
+
+TEACHERS: dict[str, Callable[[dict], rules.RuleLabels]] = {"rules": teacher_labels, "follow": follow_teacher_labels}
+
+
 def running_speed_offset(vx, obs: dict[str, jax.Array]):
     """(running, offset): whether each step is a running one (input state running: the
     rules label its motion [speed, 0, wz]) and its forward speed ``vx`` minus the
@@ -258,6 +304,7 @@ class NavEnv:
         self.command_low = np.asarray(self.spec.command_low, np.float32)
         self.command_high = np.asarray(self.spec.command_high, np.float32)
         self.num_classes = num_classes  # the detector's classes (the vocabulary's), for the smoother's vote
+        self._teacher = TEACHERS[config.teacher]
         self.physics = None
         if not config.kinematic:
             from .navigation_physics import PhysicsBase
@@ -281,7 +328,7 @@ class NavEnv:
         return NavState(
             scene=scene, pose=jnp.asarray(scene.start, jnp.float32), velocity=jnp.zeros(3, jnp.float32),
             tilt_rate=zero, loco=loco, executor=executor, perception=perception, obs=obs,
-            teacher=teacher_labels(obs), stats=stats, reward=zero, terminated=jnp.zeros((), bool),
+            teacher=self._teacher(obs), stats=stats, reward=zero, terminated=jnp.zeros((), bool),
             truncated=jnp.zeros((), bool), done=jnp.zeros((), bool), step=jnp.zeros((), jnp.int32),
             walked=jnp.zeros((), jnp.float32), key=key,
         )  # fmt: skip
@@ -329,7 +376,7 @@ class NavEnv:
         truncated = (state.step + 1 >= c.episode_steps) & ~terminated
         return state.replace(
             scene=scene, pose=pose, velocity=velocity, tilt_rate=tilt, loco=loco, executor=executor,
-            perception=perception, obs=next_obs, teacher=teacher_labels(next_obs), stats=stats, reward=reward,
+            perception=perception, obs=next_obs, teacher=self._teacher(next_obs), stats=stats, reward=reward,
             terminated=terminated, truncated=truncated, done=executor.done | terminated | truncated,
             step=state.step + 1, walked=walked, key=key,
         )  # fmt: skip

@@ -12,6 +12,7 @@ from lovon_jax.envs import navigation as nav
 from lovon_jax.envs import scenes
 
 from lovon_jax import rules, text
+from lovon_jax.config import ConfigError
 from lovon_jax.vocab import load_vocabulary
 
 VOCAB = load_vocabulary()
@@ -165,3 +166,53 @@ def test_full_physics_rollout_on_two_scenes(tmp_path, kinematic) -> None:
 def test_physics_mode_needs_a_policy(tmp_path) -> None:
     with pytest.raises(FileNotFoundError, match="locomotion policy"):
         nav.make_nav_env("go2", nav.NavConfig(kinematic=False), tmp_path / "nothing")
+
+
+def _teacher_obs(mission_in, search_in, cx, detected=True, same=True):
+    """Batched L2MM inputs: a target (class 0) far away (a small box), or no detection."""
+    n = len(mission_in)
+    full = lambda v, dtype=jnp.int32: jnp.full((n,), v, dtype)  # noqa: E731
+    return {"same": jnp.full((n,), same), "detected_class": full(0 if detected else -1), "target_class": full(0),
+            "conf": full(80 if detected else 0), "cx": jnp.asarray(cx, jnp.int32), "w": full(5), "h": full(10),
+            "w_threshold_c": full(30), "h_threshold_c": full(60), "speed_c": full(40),
+            "mission_in": jnp.asarray(mission_in, jnp.int32), "search_in": jnp.asarray(search_in, jnp.int32)}  # fmt: skip
+
+
+def test_the_follow_teacher_departs_from_the_rules_only_where_documented() -> None:
+    h1, h0 = rules.HAD_SEARCHING_1, rules.HAD_SEARCHING_0
+    # running with the box right / left of centre; searching left with the box far right; success off-centre
+    obs = _teacher_obs([rules.RUNNING, rules.RUNNING, rules.SEARCHING_1, rules.SUCCESS], [h0, h1, h1, h1],
+                       [70, 30, 90, 70])  # fmt: skip
+    plain, follow = nav.teacher_labels(obs), nav.follow_teacher_labels(obs)
+    # side memory: the search state names the box's side (rules: kept)
+    assert list(np.asarray(plain.search_state[:2])) == [h0, h1]
+    assert list(np.asarray(follow.search_state[:2])) == [h1, h0]
+    np.testing.assert_array_equal(follow.mission_state[:2], plain.mission_state[:2])  # still running
+    # a search that sees the box far right turns right (rules: keeps turning left)
+    assert int(plain.mission_state[2]) == rules.SEARCHING_1
+    assert (int(follow.mission_state[2]), int(follow.search_state[2])) == (rules.SEARCHING_0, h0)
+    # searching turns at 0.6 rad/s; in success the robot turns to face the target (rules: stands)
+    assert float(plain.motion[2, 2]) == pytest.approx(rules.SEARCH_YAW_RATE)
+    assert float(follow.motion[2, 2]) == pytest.approx(nav.FOLLOW_SEARCH_YAW_RATE)
+    assert float(plain.motion[3, 2]) == 0.0
+    assert float(follow.motion[3, 2]) == pytest.approx(-rules.CENTRING_GAIN * 0.2)
+    np.testing.assert_allclose(follow.motion[:2], plain.motion[:2])  # running motion unchanged
+    # without a detection the rules hold everywhere but the search turn's rate
+    lost = _teacher_obs([rules.RUNNING, rules.RUNNING, rules.SUCCESS], [h1, h0, h1], [0, 0, 0], detected=False)
+    plain, follow = nav.teacher_labels(lost), nav.follow_teacher_labels(lost)
+    np.testing.assert_array_equal(follow.mission_state, plain.mission_state)
+    np.testing.assert_array_equal(follow.search_state, plain.search_state)
+    np.testing.assert_allclose(follow.motion, plain.motion)
+
+
+def test_the_env_labels_with_the_configured_teacher(kinematic) -> None:
+    _env, batch, _, _ = kinematic
+    follow = nav.make_nav_env("go2", nav.NavConfig(teacher="follow"))
+    state = follow.reset(_single(batch), jax.random.PRNGKey(0))
+    searching = nav.NavAction(jnp.zeros(3), jnp.int32(rules.SEARCHING_1), jnp.int32(rules.HAD_SEARCHING_1))
+    stepped = jax.jit(follow.step)(state, searching)
+    expected = nav.follow_teacher_labels(stepped.obs)
+    np.testing.assert_allclose(stepped.teacher.motion, expected.motion)
+    assert float(stepped.teacher.motion[2]) == pytest.approx(nav.FOLLOW_SEARCH_YAW_RATE)  # still searching, unseen
+    with pytest.raises(ConfigError, match="unknown teacher 'oracle'"):
+        nav.NavConfig(teacher="oracle")
