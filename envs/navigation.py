@@ -14,7 +14,8 @@ locomotion policy at 50 Hz on MJX (physics mode, :mod:`envs.navigation_physics`)
 the simulated camera (:mod:`envs.camera`) sees the scene from the pose of the
 step before (one frame of latency), through the blur gate and the smoother; the
 next observation holds the L2MM's inputs, and ``state.teacher`` the rules' labels
-for it (:func:`lovon_jax.rules.apply_rules`, the dataset's labels) for imitation.
+for it (:func:`lovon_jax.rules.apply_rules`, the dataset's labels; or, with
+``NavConfig.teacher="follow"``, :func:`follow_teacher_labels`) for imitation.
 
 Walls and furniture are solid for the base's footprint circle in both modes: a
 step that would enter one keeps only its part along the surface it meets (the base
