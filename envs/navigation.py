@@ -213,6 +213,11 @@ def teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
     )  # fmt: skip
 
 
+def target_seen(obs: dict[str, jax.Array]) -> jax.Array:
+    """The detector reports the target with a confidence the rules count (rule 7's)."""
+    return (obs["detected_class"] == obs["target_class"]) & (obs["conf"] >= rules.MIN_CONFIDENCE_C)
+
+
 FOLLOW_SEARCH_YAW_RATE = 0.6  # rad/s: twice the rules' search turn
 
 
@@ -229,7 +234,7 @@ def follow_teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
     """
     labels = teacher_labels(obs)
     mission, search = labels.mission_state, labels.search_state
-    seen = (obs["detected_class"] == obs["target_class"]) & (obs["conf"] >= rules.MIN_CONFIDENCE_C)
+    seen = target_seen(obs)
     right = obs["cx"] > rules.CENTRE_C
     side = jnp.where(right, rules.HAD_SEARCHING_1, rules.HAD_SEARCHING_0)
     search = jnp.where((mission == rules.RUNNING) & seen, side, search)
@@ -241,8 +246,7 @@ def follow_teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
     wz = labels.motion[..., 2]
     wz = jnp.where((m_in == rules.SEARCHING_1) | (m_in == rules.SEARCHING_0),
                    wz * (FOLLOW_SEARCH_YAW_RATE / rules.SEARCH_YAW_RATE), wz)  # fmt: skip
-    centring = -rules.CENTRING_GAIN * (obs["cx"] - rules.CENTRE_C) / 100.0
-    wz = jnp.where((m_in == rules.SUCCESS) & seen, centring, wz)
+    wz = jnp.where((m_in == rules.SUCCESS) & seen, rules.centring_turn(obs["cx"], jnp), wz)
     return labels._replace(motion=labels.motion.at[..., 2].set(wz), mission_state=mission.astype(jnp.int32),
                            search_state=search.astype(jnp.int32))  # fmt: skip
 
@@ -349,7 +353,7 @@ class NavEnv:
         executor, command, events = ex.executor_step(
             state.executor, c.executor, motion=action.motion, mission_out=action.mission_state,
             search_out=action.search_state,
-            target_seen=(obs["detected_class"] == obs["target_class"]) & (obs["conf"] >= rules.MIN_CONFIDENCE_C),
+            target_seen=target_seen(obs),
             w_c=obs["w"], h_c=obs["h"], w_threshold_c=obs["w_threshold_c"], h_threshold_c=obs["h_threshold_c"],
             follow=scene.follow[k], num_subgoals=scene.num_subgoals, command_low=self.command_low,
             command_high=self.command_high, xp=jnp,

@@ -62,6 +62,11 @@ def to_centi(x, xp=np):
     return xp.round(xp.asarray(x) * 100).astype(xp.int32)
 
 
+def centring_turn(cx_c, xp=np):
+    """The running state's yaw rate, −2·(cx − 0.5) rad/s, for a box centre in hundredths."""
+    return (-CENTRING_GAIN * (xp.asarray(cx_c) - CENTRE_C)).astype(xp.float32) / 100
+
+
 def motion_from_state(mission_in, speed_c, cx_c, xp=np):
     """Motion label of the INPUT mission state.
 
@@ -71,8 +76,7 @@ def motion_from_state(mission_in, speed_c, cx_c, xp=np):
     running = mission_in == RUNNING
     zero = xp.zeros(xp.shape(mission_in), xp.float32)
     vx = xp.where(running, xp.asarray(speed_c).astype(xp.float32) / 100, zero)
-    centring = (-CENTRING_GAIN * (xp.asarray(cx_c) - CENTRE_C)).astype(xp.float32) / 100
-    wz = xp.where(running, centring, zero)
+    wz = xp.where(running, centring_turn(cx_c, xp), zero)
     wz = xp.where(mission_in == SEARCHING_1, xp.float32(SEARCH_YAW_RATE), wz)
     wz = xp.where(mission_in == SEARCHING_0, xp.float32(-SEARCH_YAW_RATE), wz)
     return xp.stack([vx, zero, wz], axis=-1)
