@@ -11,9 +11,7 @@ import json
 import sys
 
 from lovon_jax.envs import navigation as nav
-from lovon_jax.eval import metrics
-from lovon_jax.eval.navigation import TRACKING_STEPS, per_episode, run_episodes
-from side_memory import Choice, variant
+from side_memory import measure, variant
 
 SCENARIOS = ("static", "multigoal", "moving", "displaced", "pushed")
 
@@ -25,15 +23,7 @@ def main(episodes: int, seed: int) -> None:
     rows = {}
     for scenario in SCENARIOS:
         for name, fn in variants.items():
-            outcome = run_episodes(Choice(fn), "go2", "heldout", scenario, episodes, True, seed)
-            arrays = per_episode(outcome)
-            figures = metrics.navigation_metrics(arrays, outcome["env"].config.control_dt)
-            row = {"success": figures["success_rate"], "spl": figures["spl"],
-                   "time_to_reach_s": figures["time_to_reach_s"], "n_searches": figures["n_searches"],
-                   "collisions": figures["collisions_per_episode"], "false_successes": figures["false_successes"]}
-            if scenario == "moving":
-                row["tracking_sr"] = metrics.tracking_protocol(
-                    arrays["tracking_length"], min(TRACKING_STEPS, outcome["steps"]))["success_rate"]
+            row = measure(fn, scenario, episodes, seed)
             rows[f"{scenario} / {name}"] = row
             print(scenario, name, json.dumps(row), flush=True)
     json.dump(rows, open(f"all_scenarios_seed{seed}.json", "w"), indent=1)

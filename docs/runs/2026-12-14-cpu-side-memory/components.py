@@ -10,9 +10,7 @@ from __future__ import annotations
 import json
 import sys
 
-from lovon_jax.eval import metrics
-from lovon_jax.eval.navigation import TRACKING_STEPS, per_episode, run_episodes
-from side_memory import Choice, variant
+from side_memory import measure, variant
 
 VARIANTS = {
     "side memory": {},
@@ -25,21 +23,18 @@ VARIANTS = {
 }
 
 
-def main(episodes: int, seed: int) -> None:
+def run_variants(variants: dict, scenarios: tuple[str, ...], episodes: int, seed: int, out: str) -> None:
+    """Each variant (``variant`` keyword arguments) on each scenario; prints and writes ``out``."""
     rows = {}
-    for scenario in ("multigoal", "displaced", "moving"):
-        for name, kwargs in VARIANTS.items():
-            outcome = run_episodes(Choice(variant(**kwargs)), "go2", "heldout", scenario, episodes, True, seed)
-            arrays = per_episode(outcome)
-            figures = metrics.navigation_metrics(arrays, outcome["env"].config.control_dt)
-            row = {"success": figures["success_rate"], "spl": figures["spl"],
-                   "time_to_reach_s": figures["time_to_reach_s"], "false_successes": figures["false_successes"]}
-            if scenario == "moving":
-                row["tracking_sr"] = metrics.tracking_protocol(
-                    arrays["tracking_length"], min(TRACKING_STEPS, outcome["steps"]))["success_rate"]
-            rows[f"{scenario} / {name}"] = row
-            print(scenario, "/", name, json.dumps(row), flush=True)
-    json.dump(rows, open(f"components_seed{seed}.json", "w"), indent=1)
+    for scenario in scenarios:
+        for name, kwargs in variants.items():
+            rows[f"{scenario} / {name}"] = measure(variant(**kwargs), scenario, episodes, seed)
+            print(scenario, "/", name, json.dumps(rows[f"{scenario} / {name}"]), flush=True)
+    json.dump(rows, open(out, "w"), indent=1)
+
+
+def main(episodes: int, seed: int) -> None:
+    run_variants(VARIANTS, ("multigoal", "displaced", "moving"), episodes, seed, f"components_seed{seed}.json")
 
 
 if __name__ == "__main__":

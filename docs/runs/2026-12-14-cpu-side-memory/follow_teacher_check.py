@@ -11,9 +11,7 @@ import json
 import sys
 
 from lovon_jax.envs import navigation as nav
-from lovon_jax.eval import metrics
-from lovon_jax.eval.navigation import TRACKING_STEPS, per_episode, run_episodes
-from side_memory import Choice
+from side_memory import measure
 
 
 def follow_policy(obs):
@@ -24,13 +22,7 @@ def follow_policy(obs):
 def main(mode: str, episodes: int, seed: int) -> None:
     rows = {}
     for name, fn in {"rules": nav.rules_policy, "follow teacher": follow_policy}.items():
-        outcome = run_episodes(Choice(fn), "go2", "heldout", "moving", episodes, mode == "kinematic", seed)
-        arrays = per_episode(outcome)
-        figures = metrics.navigation_metrics(arrays, outcome["env"].config.control_dt)
-        tracking = metrics.tracking_protocol(arrays["tracking_length"], min(TRACKING_STEPS, outcome["steps"]))
-        rows[name] = {"success": figures["success_rate"], "spl": figures["spl"],
-                      "time_to_reach_s": figures["time_to_reach_s"], "falls": figures["falls_per_episode"],
-                      "tracking_el": tracking["episode_length"], "tracking_sr": tracking["success_rate"]}
+        rows[name] = measure(fn, "moving", episodes, seed, kinematic=mode == "kinematic")
         print(mode, name, json.dumps(rows[name]), flush=True)
     json.dump(rows, open(f"follow_teacher_{mode}_seed{seed}.json", "w"), indent=1)
 

@@ -7,12 +7,9 @@ Usage: python motion_only.py [EPISODES] [SEED]   (held-out moving scenes, Go2, k
 
 from __future__ import annotations
 
-import json
 import sys
 
-from lovon_jax.eval import metrics
-from lovon_jax.eval.navigation import TRACKING_STEPS, per_episode, run_episodes
-from side_memory import Choice, variant
+from components import run_variants
 
 VARIANTS = {
     "facing in success": {"side": False, "face_in_success": True},
@@ -22,20 +19,7 @@ VARIANTS = {
 
 
 def main(episodes: int, seed: int) -> None:
-    rows = {}
-    for scenario in ("moving", "multigoal", "displaced"):
-        for name, kwargs in VARIANTS.items():
-            outcome = run_episodes(Choice(variant(**kwargs)), "go2", "heldout", scenario, episodes, True, seed)
-            arrays = per_episode(outcome)
-            figures = metrics.navigation_metrics(arrays, outcome["env"].config.control_dt)
-            row = {"success": figures["success_rate"], "spl": figures["spl"],
-                   "time_to_reach_s": figures["time_to_reach_s"], "false_successes": figures["false_successes"]}
-            if scenario == "moving":
-                row["tracking_sr"] = metrics.tracking_protocol(
-                    arrays["tracking_length"], min(TRACKING_STEPS, outcome["steps"]))["success_rate"]
-            rows[f"{scenario} / {name}"] = row
-            print(scenario, "/", name, json.dumps(row), flush=True)
-    json.dump(rows, open(f"motion_only_seed{seed}.json", "w"), indent=1)
+    run_variants(VARIANTS, ("moving", "multigoal", "displaced"), episodes, seed, f"motion_only_seed{seed}.json")
 
 
 if __name__ == "__main__":

@@ -63,6 +63,21 @@ class Choice(PolicyChoice):
         return self._policy_fn
 
 
+def measure(policy_fn, scenario: str, episodes: int, seed: int, kinematic: bool = True) -> dict:
+    """One policy on held-out Go2 scenes: the study's figures (and the Gym-Unreal EL and SR
+    on moving scenes)."""
+    outcome = run_episodes(Choice(policy_fn), "go2", "heldout", scenario, episodes, kinematic, seed)
+    arrays = per_episode(outcome)
+    figures = metrics.navigation_metrics(arrays, outcome["env"].config.control_dt)
+    row = {"success": figures["success_rate"], "spl": figures["spl"], "time_to_reach_s": figures["time_to_reach_s"],
+           "n_searches": figures["n_searches"], "collisions": figures["collisions_per_episode"],
+           "falls": figures["falls_per_episode"], "false_successes": figures["false_successes"]}
+    if scenario == "moving":
+        tracking = metrics.tracking_protocol(arrays["tracking_length"], min(TRACKING_STEPS, outcome["steps"]))
+        row.update(tracking_el=tracking["episode_length"], tracking_sr=tracking["success_rate"])
+    return row
+
+
 def main(episodes: int, seed: int) -> None:
     best = dict(search_yaw_rate=0.6, centring_gain=4.0)
     variants = {"rules": nav.rules_policy,
@@ -75,13 +90,7 @@ def main(episodes: int, seed: int) -> None:
                 "the last + a search turns towards a seen box": variant(**best, face_in_success=True, search_towards_box=True)}
     rows = {}
     for name, fn in variants.items():
-        outcome = run_episodes(Choice(fn), "go2", "heldout", "moving", episodes, True, seed)
-        arrays = per_episode(outcome)
-        figures = metrics.navigation_metrics(arrays, outcome["env"].config.control_dt)
-        tracking = metrics.tracking_protocol(arrays["tracking_length"], min(TRACKING_STEPS, outcome["steps"]))
-        rows[name] = {"success": figures["success_rate"], "spl": figures["spl"],
-                      "time_to_reach_s": figures["time_to_reach_s"], "n_searches": figures["n_searches"],
-                      "tracking_el": tracking["episode_length"], "tracking_sr": tracking["success_rate"]}
+        rows[name] = measure(fn, "moving", episodes, seed)
         print(name, json.dumps(rows[name]), flush=True)
     json.dump(rows, open(f"side_memory_seed{seed}.json", "w"), indent=1)
 
