@@ -202,14 +202,19 @@ def eval_env_config(env: EnvConfig, config: LocomotionEvalConfig) -> EnvConfig:
     )
 
 
+PER_EPISODE_KEYS = ("xy0", "friction_scale", "added_base_mass_kg")
+"""Trajectory arrays [B, ...] fixed at an episode's reset (the others are [T, B, ...])."""
+
+
 def make_rollout(env: LocomotionEnv, steps: int, fast_compile: bool = False):
     """``rollout(arrays, keys) -> trajectory``: a jitted batch of episodes.
 
     ``arrays`` are the policy's (kernels, biases, obs_mean, obs_std) as jnp
     arrays; ``keys`` [B] one PRNG key per episode. The trajectory is a dict of
     per-step arrays [T, B, ...]: command, lin_vel_xy, yaw_rate, power (W),
-    xy (base position after the step, m), terminated, fall; plus xy0 [B, 2]
-    (at the reset) and qpos0 [T, nq] (episode 0, for the video).
+    xy (base position after the step, m), terminated, fall; plus, per episode
+    (:data:`PER_EPISODE_KEYS`), xy0 [B, 2] at the reset and its randomised friction
+    and payload [B]; and qpos0 [T, nq] (episode 0, for the video).
     """
     lin, ang = env.layout.critic["base_lin_vel"], env.layout.critic["base_ang_vel"]
 
@@ -238,9 +243,13 @@ def make_rollout(env: LocomotionEnv, steps: int, fast_compile: bool = False):
             }
             return state, record
 
-        xy0 = state.data.qpos[:, :2]
+        per_episode = {
+            "xy0": state.data.qpos[:, :2],
+            "friction_scale": state.domain.friction_scale,
+            "added_base_mass_kg": state.domain.added_base_mass,
+        }
         _, trajectory = jax.lax.scan(body, state, None, length=steps)
-        return {**trajectory, "xy0": xy0}
+        return {**trajectory, **per_episode}
 
     options = {"xla_backend_optimization_level": 0} if fast_compile else None
     return jax.jit(rollout, compiler_options=options)
@@ -267,14 +276,14 @@ def run_episodes(
     ]
     out = {}
     for name in parts[0]:
-        axis = 0 if name in ("xy0",) else 1
+        axis = 0 if name in PER_EPISODE_KEYS else 1
         if name == "qpos0":
             out[name] = np.asarray(parts[0][name])
         else:
             out[name] = np.concatenate([p[name] for p in parts], axis=axis)
     n = config.episodes
     return {
-        k: v if k == "qpos0" else (v[:n] if k == "xy0" else v[:, :n])
+        k: v if k == "qpos0" else (v[:n] if k in PER_EPISODE_KEYS else v[:, :n])
         for k, v in out.items()
     }
 
@@ -341,6 +350,8 @@ def tracking_metrics(
         "fell": fell,
         "fall_s": np.where(fell, (np.argmax(fall_step, axis=0) + 1) * dt, np.nan),
         "distance_m": distance,
+        "friction_scale": trajectory["friction_scale"],
+        "added_base_mass_kg": trajectory["added_base_mass_kg"],
     }
     energy_per_m = (
         float(energy.sum()) / total_distance if total_distance > 0 else math.nan
@@ -362,14 +373,17 @@ def tracking_metrics(
 
 
 def fall_records(per_episode: dict[str, np.ndarray]) -> list[dict[str, Any]]:
-    """The episodes that fell: index, command (vx, vy, wz) and the time of the fall, s,
-    so that a user can see which commands (and whether the pushes, every
-    ``push_interval_s``) bring the robot down."""
+    """The episodes that fell: index, command (vx, vy, wz), the time of the fall, s, and the
+    episode's randomised friction scale and payload, kg, so that a user can see which
+    commands and conditions (and whether the pushes, every ``push_interval_s``) bring the
+    robot down."""
     return [
         {
             "episode": int(i),
             "command": [round(float(c), 3) for c in per_episode["command"][i]],
             "at_s": round(float(per_episode["fall_s"][i]), 2),
+            "friction_scale": round(float(per_episode["friction_scale"][i]), 3),
+            "added_base_mass_kg": round(float(per_episode["added_base_mass_kg"][i]), 2),
         }
         for i in np.flatnonzero(per_episode["fell"])
     ]

@@ -154,14 +154,16 @@ def markdown_report(results: dict) -> str:
 
 
 def _fall_lines(falls: list[dict], shown: int = 20) -> list[str]:
-    """The episodes that fell, with their commands (the first ``shown``)."""
+    """The episodes that fell, with their commands and conditions (the first ``shown``)."""
     if not falls:
         return []
-    lines = ["", f"Falls ({len(falls)}):", "", "| episode | vx (m/s) | vy (m/s) | wz (rad/s) | at (s) |",
-             "| ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    lines = ["", f"Falls ({len(falls)}):", "",
+             "| episode | vx (m/s) | vy (m/s) | wz (rad/s) | at (s) | friction scale | payload (kg) |",
+             "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
     for fall in falls[:shown]:
         vx, vy, wz = fall["command"]
-        lines.append(f"| {fall['episode']} | {vx:.2f} | {vy:.2f} | {wz:.2f} | {fall['at_s']:.2f} |")
+        lines.append(f"| {fall['episode']} | {vx:.2f} | {vy:.2f} | {wz:.2f} | {fall['at_s']:.2f} "
+                     f"| {fall['friction_scale']:.2f} | {fall['added_base_mass_kg']:.1f} |")  # fmt: skip
     if len(falls) > shown:
-        lines.append(f"| ... {len(falls) - shown} more in locomotion_eval.json | | | | |")
+        lines.append(f"| ... {len(falls) - shown} more in locomotion_eval.json | | | | | | |")
     return lines

@@ -128,6 +128,8 @@ def _trajectory() -> dict:
         "power": np.full((t, n), 10.0),  # W
         "xy": xy,
         "xy0": np.zeros((n, 2)),
+        "friction_scale": np.array([1.0, 0.6]),
+        "added_base_mass_kg": np.array([0.0, 2.5]),
         "terminated": terminated,
         "fall": terminated.copy(),
     }
@@ -147,7 +149,8 @@ def test_tracking_metrics_by_hand() -> None:
     assert m["per_episode"]["achieved"][0].tolist() == pytest.approx([0.8, 0.0, 0.4])
     assert m["per_episode"]["fell"].tolist() == [False, True]
     assert np.isnan(m["per_episode"]["fall_s"][0]) and m["per_episode"]["fall_s"][1] == 1.5
-    assert ev.fall_records(m["per_episode"]) == [{"episode": 1, "command": [0.0, 0.0, 0.0], "at_s": 1.5}]
+    assert ev.fall_records(m["per_episode"]) == [{"episode": 1, "command": [0.0, 0.0, 0.0], "at_s": 1.5,
+                                                  "friction_scale": 0.6, "added_base_mass_kg": 2.5}]  # fmt: skip
     assert m["standing_episodes"] == 1
 
 
@@ -231,10 +234,11 @@ def test_cli_bad_input_exits_2(args, message, run_dir, tmp_path, capsys) -> None
     assert message in capsys.readouterr().err
 
 
-def test_the_report_lists_the_falls_with_their_commands(results) -> None:
+def test_the_report_lists_the_falls_with_their_commands_and_conditions(results) -> None:
     from lovon_jax.eval.locomotion_report import markdown_report
 
-    fall = {"episode": 3, "command": [0.5, -0.2, 1.0], "at_s": 5.02}
+    fall = {"episode": 3, "command": [0.5, -0.2, 1.0], "at_s": 5.02, "friction_scale": 0.55,
+            "added_base_mass_kg": 2.7}  # fmt: skip
     text = markdown_report({**results, "falls": [fall]})
-    assert "Falls (1):" in text and "| 3 | 0.50 | -0.20 | 1.00 | 5.02 |" in text
+    assert "Falls (1):" in text and "| 3 | 0.50 | -0.20 | 1.00 | 5.02 | 0.55 | 2.7 |" in text
     assert "Falls" not in markdown_report({**results, "falls": []})

@@ -124,6 +124,27 @@ def test_exported_mlp_is_the_brax_policy_mode(reach_training) -> None:
     np.testing.assert_allclose(policy_action(exported, obs), np.asarray(expected), atol=1e-5)
 
 
+def test_the_loss_needs_only_the_unrolls_last_next_observation(reach_training) -> None:
+    """The unroll keeps next_observation at its last step only; Brax's loss must give the
+    same value as with every step's (a truncated step's TD error is masked)."""
+    state, env_state, _ = reach_training
+    networks = ppo.make_networks(CONFIG, REACH_OBS, 2)
+    data = ppo._rollout(REACH, networks, state.params, env_state, ppo.EpisodeTracker(
+        ret=jnp.zeros(CONFIG.num_envs), length=jnp.zeros(CONFIG.num_envs, jnp.int32)),
+        jax.random.PRNGKey(3), CONFIG.unroll_length)[2]  # fmt: skip
+    data = jax.tree.map(lambda x: jnp.swapaxes(x, 0, 1), data)  # [B, T, ...] as SGD sees it
+    assert data.next_observation["critic"].shape == (CONFIG.num_envs, 1, 2)
+    rng = np.random.default_rng(0)  # other steps' next observations: any values
+    every_step = {k: jnp.concatenate([jnp.asarray(rng.normal(size=v.shape[:1] + (CONFIG.unroll_length - 1,)
+                                                             + v.shape[2:]), jnp.float32), v], axis=1)
+                  for k, v in data.next_observation.items()}  # fmt: skip
+    loss = ppo.ppo_loss(networks, CONFIG)
+    key = jax.random.PRNGKey(4)
+    kept, _ = loss(state.params, data, key, 0)
+    full, _ = loss(state.params, data._replace(next_observation=every_step), key, 0)
+    np.testing.assert_allclose(float(kept), float(full), rtol=1e-6)
+
+
 def test_config_sizes_are_checked() -> None:
     with pytest.raises(ConfigError, match="num_minibatches"):
         ppo.PPOConfig(num_envs=10, num_minibatches=4).check(1)

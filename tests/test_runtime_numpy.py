@@ -221,7 +221,9 @@ def test_trimming_trailing_pad_is_exact() -> None:
         (full.motion, full.mission_logits, full.search_logits),
         (trimmed.motion, trimmed.mission_logits, trimmed.search_logits),
     ):
-        assert _max_err(a, b) < 1e-6
+        # float32 rounding only: XLA may sum the shorter rows in another order (seen: 1.4e-6 on
+        # logits of a few units on one CPU)
+        assert _max_err(a, b) < 1e-6 * max(1.0, float(np.abs(a).max()))
     row = int(np.argmin(lengths))
     alone = apply(ids[row : row + 1, : lengths[row]])
     assert _max_err(alone.motion, full.motion[row : row + 1]) < 1e-6

@@ -230,7 +230,8 @@ def init_training_state(
 
 def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, tracker,
              key: jax.Array, unroll_length: int):  # fmt: skip
-    """``unroll_length`` steps of the stochastic policy: transitions [T, B, ...]."""
+    """``unroll_length`` steps of the stochastic policy: transitions [T, B, ...], but
+    next_observation [1, B, ...] (the last step's)."""
     dist = networks.parametric_action_distribution
 
     def one_step(carry, key_step):
@@ -257,7 +258,7 @@ def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, track
             action=raw,
             reward=next_state.reward,
             discount=1.0 - next_state.terminated.astype(jnp.float32),
-            next_observation=next_state.final_obs,
+            next_observation=(),  # the unroll's last one is added after the scan
             extras={
                 "policy_extras": {"raw_action": raw, "log_prob": log_prob,
                                   "distribution_params": logits},  # fmt: skip
@@ -273,6 +274,10 @@ def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, track
     (env_state, tracker), (data, step_metrics, finished) = jax.lax.scan(
         one_step, (env_state, tracker), keys
     )
+    # Brax's loss reads next_observation at the unroll's last step only (GAE's bootstrap; a
+    # truncated step's TD error is masked), so the unroll keeps that one step, [1, B, ...],
+    # instead of shuffling a copy of every observation through SGD.
+    data = data._replace(next_observation=jax.tree.map(lambda x: x[None], env_state.final_obs))
     metrics = {k: jnp.mean(v) for k, v in step_metrics.items()}
     metrics.update({k: jnp.sum(v) for k, v in finished.items()})
     return env_state, tracker, data, metrics
