@@ -389,6 +389,31 @@ def fall_records(per_episode: dict[str, np.ndarray]) -> list[dict[str, Any]]:
     ]
 
 
+CONDITIONS = ("added_base_mass_kg", "friction_scale")
+"""The randomised conditions the fall rate is split by (per-episode arrays)."""
+
+
+def falls_by_condition(per_episode: dict[str, np.ndarray]) -> dict[str, list[dict[str, Any]]]:
+    """For each of :data:`CONDITIONS`, the fall rate in each third of the episodes sorted by
+    it (low to high): its range, episode count and fall rate. Shows whether a payload or a
+    slippery floor, which the policy does not observe, is what brings the robot down."""
+    fell = per_episode["fell"]
+    split = {}
+    for name in CONDITIONS:
+        values = per_episode[name]
+        thirds = [part for part in np.array_split(np.argsort(values, kind="stable"), 3) if part.size]
+        split[name] = [
+            {
+                "from": round(float(values[part].min()), 3),
+                "to": round(float(values[part].max()), 3),
+                "episodes": int(part.size),
+                "fall_rate": float(fell[part].mean()),
+            }
+            for part in thirds
+        ]
+    return split
+
+
 def _json_number(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -444,6 +469,7 @@ def evaluate_locomotion(
         },
         "targets": TARGETS.get(source.robot, {}),
         "falls": fall_records(metrics["per_episode"]),
+        "falls_by_condition": falls_by_condition(metrics["per_episode"]),
         "plot": PLOT_FILE,
         "video": None,
         "env": config_lib.to_dict(env.config),

@@ -143,6 +143,8 @@ def markdown_report(results: dict) -> str:
             f"| {label} | {_cell(m[key])} | {'' if target is None else f'<= {target:g}'} |"
         )
     lines += _fall_lines(results.get("falls", []))
+    if results.get("falls"):
+        lines += _condition_lines(results["falls_by_condition"])
     lines += ["", f"![commanded vs achieved]({PLOT_FILE})", ""]
     if results.get("video"):
         lines.append(
@@ -151,6 +153,19 @@ def markdown_report(results: dict) -> str:
     else:
         lines.append(f"No video: {results.get('video_error', 'disabled')}")
     return "\n".join(lines) + "\n"
+
+
+_CONDITION_LABELS = {"added_base_mass_kg": "payload (kg)", "friction_scale": "friction scale"}
+
+
+def _condition_lines(split: dict[str, list[dict]]) -> list[str]:
+    """Fall rate by thirds of each randomised condition (the episodes sorted by it)."""
+    lines = ["", "Fall rate by thirds of the episodes, sorted by each randomised condition:", "",
+             "| condition | low third | middle third | high third |", "| --- | ---: | ---: | ---: |"]  # fmt: skip
+    for name, thirds in split.items():
+        cells = [f"{t['fall_rate']:.1%} ({t['from']:.2f} to {t['to']:.2f})" for t in thirds]
+        lines.append(f"| {_CONDITION_LABELS.get(name, name)} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _fall_lines(falls: list[dict], shown: int = 20) -> list[str]:

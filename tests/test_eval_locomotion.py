@@ -154,6 +154,16 @@ def test_tracking_metrics_by_hand() -> None:
     assert m["standing_episodes"] == 1
 
 
+def test_falls_by_condition_splits_the_episodes_in_thirds() -> None:
+    per_episode = {"fell": np.array([False, False, True, False, True, True]),
+                   "added_base_mass_kg": np.array([5.0, 4.0, 3.0, 2.0, 1.0, 0.0]),
+                   "friction_scale": np.full(6, 1.0)}  # fmt: skip
+    split = ev.falls_by_condition(per_episode)
+    assert [t["fall_rate"] for t in split["added_base_mass_kg"]] == [1.0, 0.5, 0.0]
+    assert split["added_base_mass_kg"][0] == {"from": 0.0, "to": 1.0, "episodes": 2, "fall_rate": 1.0}
+    assert sum(t["episodes"] for t in split["friction_scale"]) == 6
+
+
 def test_find_policy_accepts_runs_pipelines_and_policy_dirs(run_dir, tmp_path) -> None:
     source = ev.find_policy(run_dir)
     assert source.robot == "go2" and source.policy_dir == run_dir / "policy"
@@ -241,4 +251,5 @@ def test_the_report_lists_the_falls_with_their_commands_and_conditions(results) 
             "added_base_mass_kg": 2.7}  # fmt: skip
     text = markdown_report({**results, "falls": [fall]})
     assert "Falls (1):" in text and "| 3 | 0.50 | -0.20 | 1.00 | 5.02 | 0.55 | 2.7 |" in text
+    assert "| payload (kg) | " in text and "| friction scale | " in text  # the rates by thirds
     assert "Falls" not in markdown_report({**results, "falls": []})
