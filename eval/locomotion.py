@@ -350,8 +350,7 @@ def tracking_metrics(
         "fell": fell,
         "fall_s": np.where(fell, (np.argmax(fall_step, axis=0) + 1) * dt, np.nan),
         "distance_m": distance,
-        "friction_scale": trajectory["friction_scale"],
-        "added_base_mass_kg": trajectory["added_base_mass_kg"],
+        **{name: trajectory[name] for name in CONDITIONS},
     }
     energy_per_m = (
         float(energy.sum()) / total_distance if total_distance > 0 else math.nan

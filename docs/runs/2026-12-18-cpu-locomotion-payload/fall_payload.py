@@ -1,7 +1,8 @@
 """Fall rates by payload for the 2026-12-13/14 locomotion evals: each episode's randomised
 payload is re-drawn from its reset key (as `lovon eval locomotion` does), so the recorded
-falls can be split by it. Usage: python fall_payload.py"""
-import json, math, sys
+falls can be split by it (the evals here ran their 256 episodes in one batch, so one key per
+episode from the seed, as `run_episodes` splits them). Usage: python fall_payload.py"""
+import json
 import jax, numpy as np
 from lovon_jax.envs.locomotion import make_env
 from lovon_jax.envs.locomotion_config import EnvConfig

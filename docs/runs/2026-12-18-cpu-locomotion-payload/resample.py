@@ -2,7 +2,6 @@
 (the navigation env's L2MM changes it every step), against one command per episode.
 Usage: python resample.py ROBOT [EPISODES] [SEED]"""
 import dataclasses, json, sys
-import numpy as np
 from lovon_jax.eval import locomotion as ev
 from lovon_jax.envs.locomotion import make_env
 from lovon_jax.runtime.locomotion_policy import load_policy
