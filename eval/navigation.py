@@ -42,6 +42,9 @@ class NavEvalConfig:
         video_width, video_height: the camera view's size in the video, pixels.
         video_seconds: the longest stretch of the episode the video shows.
         plot_episodes: trajectories drawn in ``trajectories.png``.
+        max_episode_s: cut every episode at this many seconds (None: the scenario's
+            protocol length, ``episode_seconds``). Only the pipeline's ``test`` preset
+            cuts, to keep its full-physics eval tiny; its figures are not the protocol's.
     """
 
     batch_size: int = 128
@@ -50,6 +53,7 @@ class NavEvalConfig:
     video_height: int = 180
     video_seconds: float = 40.0
     plot_episodes: int = 6
+    max_episode_s: float | None = None
 
 
 class PolicyChoice:
@@ -126,7 +130,10 @@ def run_episodes(choice: PolicyChoice, robot: str, split: str, scenario: str, ep
     batch = batch.replace(query_class=query)
     if locomotion_policy is None and choice.bundle_locomotion is not None and not kinematic:
         locomotion_policy = _bundle_policy_for(choice.bundle_locomotion, robot)
-    nav_config = nav.NavConfig(kinematic=kinematic, episode_length_s=episode_seconds(scenario, scene_config.max_subgoals))
+    seconds = episode_seconds(scenario, scene_config.max_subgoals)
+    if config.max_episode_s is not None:
+        seconds = min(seconds, config.max_episode_s)
+    nav_config = nav.NavConfig(kinematic=kinematic, episode_length_s=seconds)
     env = nav.make_nav_env(robot, nav_config, locomotion_policy, len(choice.vocab.classes))
     steps = nav_config.episode_steps
     rollout = nav.make_rollout(env, choice.policy(), steps, record=True)

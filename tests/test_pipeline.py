@@ -29,10 +29,11 @@ def test_every_stage_ran(pipeline_dir: Path) -> None:
     for scenario in ("static", "moving"):
         results = json.loads((pipeline_dir / "eval" / scenario / "results.json").read_text())
         assert results["split"] == "heldout" and results["episodes"] == 2
+        assert results["steps_per_episode"] == 50  # the test preset cuts episodes at 5 s
         assert 0.0 <= results["success_rate"] <= 1.0
     summary = json.loads((pipeline_dir / "summary.json").read_text())
     assert set(summary["stages"]) == {"data", "language", "locomotion", "navigation", "eval", "export"}
-    assert "| static |" in (pipeline_dir / "summary.md").read_text()
+    assert "| static | 2 | 5 |" in (pipeline_dir / "summary.md").read_text()
 
 
 def test_bundle_loads_back_with_the_fine_tuned_l2mm(pipeline_dir: Path) -> None:
@@ -62,6 +63,9 @@ def test_bad_pipeline_input(tmp_path: Path, capsys) -> None:
     assert cli.main(["train", "--preset", "test", "--robot", "go2", "--out", str(tmp_path / "y"),
                      "--set", "bundle_weights=int8"]) == 2  # fmt: skip
     assert "bundle_weights" in capsys.readouterr().err
+    assert cli.main(["train", "--preset", "test", "--robot", "go2", "--out", str(tmp_path / "z"),
+                     "--set", "eval.max_episode_s=0"]) == 2  # fmt: skip
+    assert "max_episode_s must be positive" in capsys.readouterr().err
 
 
 def test_a_stage_cut_by_the_time_limit_is_not_done(tmp_path: Path) -> None:

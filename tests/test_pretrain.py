@@ -94,20 +94,19 @@ import json, sys
 import jax, numpy as np
 from jax.sharding import NamedSharding, PartitionSpec as P
 from lovon_jax import text
-from lovon_jax.config import apply_overrides
 from lovon_jax.models.language import build_models
 from lovon_jax.train import checkpoint, pretrain
 from lovon_jax.train.presets import language_preset
 from lovon_jax.vocab import load_vocabulary
 
-out = sys.argv[1]
-config = apply_overrides(language_preset("test"), ["optim.epochs=1", "data.num_samples=2000"])
-one = pretrain.train_language(config, out + "/one", progress=False, devices=jax.devices()[:1])
+out, one_device_run = sys.argv[1], sys.argv[2]  # the suite's language run: the same preset on 1 device
+config = language_preset("test")
 two = pretrain.train_language(config, out + "/two", progress=False)
-a = checkpoint.load_params(out + "/one/best")
+a = checkpoint.load_params(one_device_run + "/best")
 b = checkpoint.load_params(out + "/two/best")
 diff = max(float(np.max(np.abs(np.asarray(x) - np.asarray(y))))
            for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)))
+one = json.load(open(one_device_run + "/summary.json"))
 
 mesh = pretrain.make_mesh()
 batch = config.optim.batch_size
@@ -128,18 +127,19 @@ print(json.dumps({
 """
 
 
-def test_data_parallel_on_two_cpu_devices(tmp_path: Path) -> None:
+def test_data_parallel_on_two_cpu_devices(language_run: Path, tmp_path: Path) -> None:
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    result = subprocess.run([sys.executable, "-c", TWO_DEVICE_SCRIPT, str(tmp_path)], env=env,
+    result = subprocess.run([sys.executable, "-c", TWO_DEVICE_SCRIPT, str(tmp_path), str(language_run)], env=env,
                             capture_output=True, text=True, timeout=300)  # fmt: skip
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads(result.stdout.strip().splitlines()[-1])
     assert report["devices"] == 2 and report["summary_devices"] == [1, 2]
     assert report["shards"] == [[2, 64], [2, 64]]  # the batch of 128 is split in two
     assert report["per_device_ids"] and not report["whole_batch_ids"]
-    # Reduction order differs between 1 and 2 devices; Adam amplifies it a little
-    # (25 steps at lr 3e-3 move parameters by ~0.07; they agree to ~1e-4).
-    assert report["max_param_diff"] < 5e-4
+    # Reduction order differs between 1 and 2 devices; Adam amplifies it a little (50 steps
+    # at lr 3e-3; they agree to ~8e-4). A wrong split (other samples on a device, half the
+    # batch dropped) changes every step's gradient, not only its rounding.
+    assert report["max_param_diff"] < 2e-3
 
 
 def test_params_saved_on_a_gpu_load_on_this_machine(tmp_path: Path) -> None:

@@ -56,6 +56,8 @@ class PipelineEvalConfig:
         kinematic: evaluate on the kinematic base instead of full physics.
         seed: the held-out scenes' seed.
         video: render one episode per scenario.
+        max_episode_s: cut every episode at this many seconds (None: each scenario's
+            protocol length; the ``test`` preset cuts at 5 s, a CPU test's budget).
     """
 
     episodes: int = 100
@@ -63,6 +65,7 @@ class PipelineEvalConfig:
     kinematic: bool = False
     seed: int = 0
     video: bool = True
+    max_episode_s: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,10 +99,13 @@ class PipelineConfig:
         unknown = set(self.eval.scenarios) - set(SCENARIOS)
         if unknown:
             raise config_lib.ConfigError(f"eval.scenarios: unknown {sorted(unknown)}; use {SCENARIOS}")
+        if self.eval.max_episode_s is not None and self.eval.max_episode_s <= 0:
+            raise config_lib.ConfigError(f"eval.max_episode_s must be positive or none (the protocol's "
+                                         f"length), got {self.eval.max_episode_s}")  # fmt: skip
 
 
 _EVAL = {
-    "test": PipelineEvalConfig(episodes=2, scenarios=("static", "moving"), video=False),
+    "test": PipelineEvalConfig(episodes=2, scenarios=("static", "moving"), video=False, max_episode_s=5.0),
     "cpu": PipelineEvalConfig(episodes=20),
     "gpu": PipelineEvalConfig(episodes=100),
     "paper": PipelineEvalConfig(episodes=100),
@@ -160,7 +166,7 @@ def _eval_stage(config: PipelineEvalConfig, robot: str, run_dir: Path, out: Path
             evaluate_navigation(str(run_dir / "navigation"), robot, "heldout", scenario,
                                 config.episodes, config.kinematic, config.seed, target,
                                 run_dir / "locomotion" / "policy",
-                                NavEvalConfig(video=config.video))  # fmt: skip
+                                NavEvalConfig(video=config.video, max_episode_s=config.max_episode_s))  # fmt: skip
         results[scenario] = json.loads((target / "results.json").read_text())
     (out / "summary.json").write_text(json.dumps({"stage": "eval", "scenarios": results}, indent=2))
 
@@ -169,12 +175,13 @@ def summary_table(stages: dict, eval_summary: dict, run_dir: Path) -> str:
     lines = ["| stage | seconds | result |", "| --- | ---: | --- |"]
     for name, (seconds, note) in stages.items():
         lines.append(f"| {name} | {seconds:.0f} | {note} |")
-    lines += ["", "| scenario (held-out) | episodes | success | 95 % CI | SPL | time to reach (s) |",
-              "| --- | ---: | ---: | --- | ---: | ---: |"]  # fmt: skip
+    lines += ["", "| scenario (held-out) | episodes | episode (s) | success | 95 % CI | SPL | time to reach (s) |",
+              "| --- | ---: | ---: | ---: | --- | ---: | ---: |"]  # fmt: skip
     for scenario, r in eval_summary["scenarios"].items():
         lo, hi = r["success_ci95"]
         reach = r["time_to_reach_s"]
-        lines.append(f"| {scenario} | {r['episodes']} | {r['success_rate']:.3f} | [{lo:.3f}, {hi:.3f}] "
+        seconds = r["steps_per_episode"] * r["control_dt"]  # the protocol's, or eval.max_episode_s
+        lines.append(f"| {scenario} | {r['episodes']} | {seconds:.0f} | {r['success_rate']:.3f} | [{lo:.3f}, {hi:.3f}] "
                      f"| {r['spl']:.3f} | {'-' if reach is None else f'{reach:.1f}'} |")  # fmt: skip
     lines += ["", f"Reports: {run_dir / 'eval'}/<scenario>/report.md; bundle: {run_dir / 'bundle'}"]
     return "\n".join(lines) + "\n"
