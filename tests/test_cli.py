@@ -13,7 +13,7 @@ from lovon_jax.dataset import JSONL_FIELDS
 
 PRED_FIELDS = ("pred_object", "pred_object_confidence", "pred_motion_vector",
                "pred_mission_state", "pred_search_state")  # fmt: skip
-CSV = Path(__file__).resolve().parents[2] / "shared/reference/coco_success_thresholds.csv"
+CSV = Path(__file__).resolve().parent / "data" / "coco_success_thresholds.csv"  # the paper's class table
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -29,10 +29,9 @@ def test_data_classes_json(capsys) -> None:
     assert all(set(c) == {"name", "synonyms", "w_threshold", "h_threshold"} for c in classes)
     by_name = {c["name"]: c for c in classes}
     assert (by_name["person"]["w_threshold"], by_name["person"]["h_threshold"]) == (0.32, 0.95)
-    if CSV.exists():
-        with open(CSV) as f:
-            rows = list(csv.DictReader(f))
-        assert [r["class"] for r in rows] == [c["name"] for c in classes]
+    with open(CSV) as f:
+        rows = list(csv.DictReader(f))
+    assert [r["class"] for r in rows] == [c["name"] for c in classes]
 
 
 def test_data_classes_from_a_user_file(capsys, tmp_path: Path) -> None:

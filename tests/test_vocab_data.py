@@ -8,7 +8,8 @@ import pytest
 
 REPO = Path(__file__).parents[1]
 VOCAB = REPO / "lovon_jax" / "vocab"
-CSV_PATH = Path(__file__).parents[1].parent / "shared/reference/coco_success_thresholds.csv"
+# The paper's per-class thresholds (its code's table), copied from the design's public reference.
+CSV_PATH = Path(__file__).parent / "data" / "coco_success_thresholds.csv"
 
 MAX_TOKENS = 18
 TOKEN_RE = re.compile(r"m/s|[a-z']+|[^\sa-z']")
@@ -54,8 +55,6 @@ def test_class_count_and_fields(classes):
 
 
 def test_classes_match_reference_csv(classes):
-    if not CSV_PATH.exists():
-        pytest.skip(f"reference CSV absent: {CSV_PATH}")
     with open(CSV_PATH, newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 80
