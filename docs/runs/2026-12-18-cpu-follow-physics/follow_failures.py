@@ -13,16 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from lovon_jax import rules
-from lovon_jax.envs import navigation as nav
 from lovon_jax.eval.navigation import TRACKING_STEPS, per_episode, run_episodes
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "2026-12-14-cpu-side-memory"))
+from follow_teacher_check import follow_policy  # noqa: E402
 from side_memory import Choice  # noqa: E402
-
-
-def follow_policy(obs):
-    labels = nav.follow_teacher_labels(obs)
-    return nav.NavAction(labels.motion, labels.mission_state, labels.search_state)
 
 
 def losses(kinematic: bool, episodes: int, seed: int) -> dict:

@@ -20,7 +20,7 @@ from lovon_jax.envs import navigation_physics
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "2026-12-14-cpu-side-memory"))
 from side_memory import measure  # noqa: E402
-from follow_failures import follow_policy  # noqa: E402
+from follow_teacher_check import follow_policy  # noqa: E402
 
 _advance = navigation_physics.PhysicsBase.advance
 
