@@ -3,6 +3,7 @@ for the subprocesses tests start), so each jitted function compiles once per mac
 
 from __future__ import annotations
 
+import csv
 import os
 from pathlib import Path
 
@@ -26,3 +27,11 @@ def language_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("language") / "run"
     train_language(language_preset("test"), out, progress=False)
     return out
+
+
+@pytest.fixture(scope="session")
+def reference_class_rows() -> list[dict[str, str]]:
+    """The paper's per-class success thresholds (its code's table, copied from the design's
+    public reference into ``tests/data``): rows of ``class, w_threshold, h_threshold``."""
+    with open(Path(__file__).parent / "data" / "coco_success_thresholds.csv", newline="") as f:
+        return list(csv.DictReader(f))

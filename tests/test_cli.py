@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
@@ -13,7 +12,6 @@ from lovon_jax.dataset import JSONL_FIELDS
 
 PRED_FIELDS = ("pred_object", "pred_object_confidence", "pred_motion_vector",
                "pred_mission_state", "pred_search_state")  # fmt: skip
-CSV = Path(__file__).resolve().parent / "data" / "coco_success_thresholds.csv"  # the paper's class table
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -22,16 +20,14 @@ def run(capsys, *argv: str) -> tuple[int, str, str]:
     return code, captured.out, captured.err
 
 
-def test_data_classes_json(capsys) -> None:
+def test_data_classes_json(capsys, reference_class_rows) -> None:
     code, out, _ = run(capsys, "data", "classes", "--format", "json")
     classes = json.loads(out)
     assert code == 0 and len(classes) == 80
     assert all(set(c) == {"name", "synonyms", "w_threshold", "h_threshold"} for c in classes)
     by_name = {c["name"]: c for c in classes}
     assert (by_name["person"]["w_threshold"], by_name["person"]["h_threshold"]) == (0.32, 0.95)
-    with open(CSV) as f:
-        rows = list(csv.DictReader(f))
-    assert [r["class"] for r in rows] == [c["name"] for c in classes]
+    assert [r["class"] for r in reference_class_rows] == [c["name"] for c in classes]
 
 
 def test_data_classes_from_a_user_file(capsys, tmp_path: Path) -> None:

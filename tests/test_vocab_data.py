@@ -1,5 +1,4 @@
 """Checks on the hand-written vocabulary data (classes.json, templates.json)."""
-import csv
 import json
 import re
 from pathlib import Path
@@ -8,8 +7,6 @@ import pytest
 
 REPO = Path(__file__).parents[1]
 VOCAB = REPO / "lovon_jax" / "vocab"
-# The paper's per-class thresholds (its code's table), copied from the design's public reference.
-CSV_PATH = Path(__file__).parent / "data" / "coco_success_thresholds.csv"
 
 MAX_TOKENS = 18
 TOKEN_RE = re.compile(r"m/s|[a-z']+|[^\sa-z']")
@@ -54,9 +51,8 @@ def test_class_count_and_fields(classes):
         assert 0.0 < c["h_threshold"] <= 1.0
 
 
-def test_classes_match_reference_csv(classes):
-    with open(CSV_PATH, newline="") as f:
-        rows = list(csv.DictReader(f))
+def test_classes_match_reference_csv(classes, reference_class_rows):
+    rows = reference_class_rows
     assert len(rows) == 80
     assert [c["name"] for c in classes] == [r["class"] for r in rows]
     for c, r in zip(classes, rows):
