@@ -28,7 +28,7 @@ import pytest
 
 from lovon_jax.perception import detectors
 from lovon_jax.runtime.backends import BackendUnavailable, LogBackend, make_backend
-from lovon_jax.runtime.backends.sim import SceneObject, SimScene, task_scene
+from lovon_jax.runtime.backends.sim import SceneObject, task_scene
 from lovon_jax.runtime.locomotion_policy import load_policy
 from lovon_jax.vocab import load_vocabulary
 from runtime_helpers import write_policy

@@ -30,7 +30,7 @@ from lovon_jax import rules, text
 from lovon_jax.export import export_run
 from lovon_jax.runtime import bundle as bundle_lib
 from lovon_jax.runtime import ioe_forward, l2mm_forward
-from lovon_jax.runtime.locomotion_policy import load_policy, policy_action
+from lovon_jax.runtime.locomotion_policy import policy_action
 from lovon_jax.train.pretrain import load_language_run
 from runtime_helpers import write_policy
 

@@ -32,7 +32,6 @@ matches its checksum, and that the tensors fit the configs; each failure raises
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 from collections.abc import Mapping
 from pathlib import Path
