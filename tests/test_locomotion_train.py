@@ -16,7 +16,7 @@ from lovon_jax.train.locomotion import (
 )
 from lovon_jax.train.presets import locomotion_preset
 
-from lovon_jax import cli
+from lovon_jax import cli, robots
 from lovon_jax.config import ConfigError, apply_overrides
 from lovon_jax.runtime.locomotion_policy import (
     PolicyFileError,
@@ -102,3 +102,36 @@ def test_presets_fit_the_devices() -> None:
         for robot in ("go2", "b2", "h1_2"):
             locomotion_preset(name, robot).ppo.check(jax.device_count())
     assert locomotion_preset("gpu", "h1_2").ppo.num_timesteps > locomotion_preset("gpu", "go2").ppo.num_timesteps
+
+
+def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tmp_path: Path) -> None:
+    """A policy directory starts a run: its first call (the critic warm-up) leaves the
+    policy bit-identical while the value function trains; the next call moves the policy."""
+    source = cut_and_resumed[0] / "policy"
+    config = apply_overrides(locomotion_preset("test", "go2"),
+                             [f"init_from={source}", "critic_warmup=0.5"])  # fmt: skip
+    assert config.warmup_iterations == 1
+    out = tmp_path / "run"
+    train_locomotion(config, "go2", out, progress=False, max_seconds=0.0)
+    start, warmed = load_policy(source), load_policy(out / "policy")
+    for a, b in zip(start.kernels + start.biases, warmed.kernels + warmed.biases):
+        np.testing.assert_array_equal(a, b)
+    record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
+    assert record["loss/policy_terms_on"] == 0.0 and record["loss/v_loss"] > 0.0
+    # the normaliser keeps the file's statistics, refined by one iteration's batch
+    np.testing.assert_allclose(warmed.obs_mean, start.obs_mean, atol=0.5)
+    train_locomotion(config, "go2", out, progress=False)
+    trained = load_policy(out / "policy")
+    assert not np.array_equal(trained.kernels[0], start.kernels[0])
+
+
+def test_init_from_refuses_a_policy_that_does_not_fit(tmp_path: Path) -> None:
+    cases = ((robots.robot_dir("b2") / "policy", "a b2 policy, and this run trains go2"),
+             (robots.robot_dir("go2") / "policy", "set ppo.policy_hidden=\\[512, 256, 128\\]"),
+             (tmp_path, "neither a run with checkpoints/ nor a policy directory"))  # fmt: skip
+    for i, (source, match) in enumerate(cases):
+        config = apply_overrides(locomotion_preset("test", "go2"), [f"init_from={source}"])
+        with pytest.raises((ConfigError, FileNotFoundError), match=match):
+            train_locomotion(config, "go2", tmp_path / f"run{i}", progress=False)
+    with pytest.raises(ConfigError, match="critic_warmup is a share"):
+        apply_overrides(locomotion_preset("test", "go2"), ["critic_warmup=1.0"])

@@ -249,7 +249,7 @@ def make_loss(networks, config: NavigationConfig, models: LanguageModels, synthe
         # the value loss always trains the critic; the policy terms are weighted, and
         # off while the critic warms up
         policy_terms = ppo_total - metrics["v_loss"]
-        w_reinforcement = config.reinforcement_weight * (iteration >= warmup_iterations)
+        w_reinforcement = config.reinforcement_weight * ppo.policy_terms_on(iteration, warmup_iterations)
         total = (w_reinforcement * policy_terms + metrics["v_loss"]
                  + w_imitation * imitation["loss"] + config.grounding_weight * grounding["loss"]
                  + config.speed_hold_weight * speed["loss"])  # fmt: skip

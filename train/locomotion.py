@@ -22,12 +22,16 @@ import json
 from pathlib import Path
 
 import jax
+import jax.numpy as jnp
 import numpy as np
+from brax.training.types import UInt64
 from lovon_jax.envs.locomotion import LocomotionEnv, make_env
 
 from lovon_jax import config as config_lib
 from lovon_jax import robots
-from lovon_jax.runtime.locomotion_policy import save_policy
+from lovon_jax.config import ConfigError
+from lovon_jax.runtime.locomotion_policy import META_FILE as POLICY_META_FILE
+from lovon_jax.runtime.locomotion_policy import load_policy, save_policy
 
 from . import checkpoint, distributed, ppo, ppo_loop
 from .presets import LocomotionConfig
@@ -61,14 +65,52 @@ def export_policy(out: Path, env: LocomotionEnv, params: ppo.PolicyParams) -> Pa
     )
 
 
-def start_from(state: ppo.TrainingState, run: Path, log) -> ppo.TrainingState:
-    """``state`` with the parameters of ``run``'s last checkpoint (fresh optimiser and counters)."""
-    manager = checkpoint.manager(run / "checkpoints")
+def start_from(state: ppo.TrainingState, source: Path, robot: str, steps_per_iteration: int,
+               log) -> ppo.TrainingState:  # fmt: skip
+    """``state`` with trained parameters (fresh optimiser and counters), from a locomotion
+    run's last checkpoint or from a policy directory (see ``LocomotionConfig.init_from``)."""
+    if (source / POLICY_META_FILE).is_file():
+        return _start_from_policy(state, source, robot, steps_per_iteration, log)
+    manager = checkpoint.manager(source / "checkpoints")
     if manager.latest_step() is None:
-        raise FileNotFoundError(f"init_from {run}: no checkpoints/ to start from")
+        raise FileNotFoundError(
+            f"init_from {source}: neither a run with checkpoints/ nor a policy directory "
+            f"({POLICY_META_FILE}); give a `lovon train locomotion` run or e.g. robots/{robot}/policy"
+        )
     restored = checkpoint.restore(manager, state)
-    log(f"starting from {run} ({float(restored.env_steps):,.0f} env steps)")
+    log(f"starting from {source} ({float(restored.env_steps):,.0f} env steps)")
     return state.replace(params=restored.params)
+
+
+def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str,
+                       steps_per_iteration: int, log) -> ppo.TrainingState:  # fmt: skip
+    """The policy MLP and its normaliser from ``source``; the value function stays as
+    initialised. The normaliser counts the file's statistics as one iteration's worth of
+    samples, so the first batches refine them instead of replacing them."""
+    policy = load_policy(source)
+    if policy.robot != robot:
+        raise ConfigError(f"init_from {source}: a {policy.robot} policy, and this run trains {robot}")
+    kernels, biases = ppo.policy_mlp_arrays(state.params.policy)
+    ours, theirs = [k.shape for k in kernels], [k.shape for k in policy.kernels]
+    if ours != theirs:
+        raise ConfigError(
+            f"init_from {source}: its layers are {theirs}, this run's policy network's {ours}; "
+            f"set ppo.policy_hidden={policy.meta['hidden_sizes']} (and the same env observations)"
+        )
+    layers = dict(state.params.policy["params"])
+    names = sorted(layers, key=lambda n: int(n.split("_")[-1]))  # as ppo.policy_mlp_arrays
+    for name, kernel, bias in zip(names, policy.kernels, policy.biases):
+        layers[name] = {**layers[name], "kernel": jnp.asarray(kernel), "bias": jnp.asarray(bias)}
+    norm = state.params.normalizer
+    count = float(steps_per_iteration)
+    mean, std = dict(norm.mean), dict(norm.std)
+    mean["policy"], std["policy"] = jnp.asarray(policy.obs_mean), jnp.asarray(policy.obs_std)
+    summed_variance = {k: jnp.square(v) * count for k, v in std.items()}  # the rest: mean 0, std 1
+    normalizer = norm.replace(count=UInt64(hi=0, lo=steps_per_iteration), mean=mean,
+                              std=std, summed_variance=summed_variance)  # fmt: skip
+    log(f"starting from the policy in {source} (the value function starts fresh)")
+    params = state.params.replace(policy={**state.params.policy, "params": layers}, normalizer=normalizer)
+    return state.replace(params=params)
 
 
 def train_locomotion(
@@ -108,14 +150,16 @@ def train_locomotion(
     if config.init_from:  # read by process 0; run_calls starts every process from its state
         def init_from():
             if checkpoint.manager(out / "checkpoints").latest_step() is None:
-                return start_from(state, Path(config.init_from), log)
+                return start_from(state, Path(config.init_from), robot,
+                                  config.ppo.steps_per_iteration, log)  # fmt: skip
             return None
 
         state = distributed.run_on_primary(init_from) or state
     log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
         f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
+    loss = ppo.ppo_loss(networks, config.ppo, config.warmup_iterations)
     state, run = ppo_loop.run_calls(out, state, env_fns, networks, optimizer, config.ppo, mesh,
-                                    log=log, max_seconds=max_seconds)  # fmt: skip
+                                    log=log, loss=loss, max_seconds=max_seconds)  # fmt: skip
     summary = {"stage": "locomotion", "robot": robot, **run}
 
     def write():

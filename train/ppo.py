@@ -283,12 +283,19 @@ def _rollout(env: EnvFunctions, networks, params: PolicyParams, env_state, track
     return env_state, tracker, data, metrics
 
 
-def ppo_loss(networks, config: PPOConfig):
-    """Brax's clipped PPO loss with GAE, as ``loss(params, minibatch, key, iteration)``."""
+def policy_terms_on(iteration: jax.Array, warmup_iterations: int) -> jax.Array:
+    """1 once the critic has warmed up for ``warmup_iterations``, else 0: while it is 0 the
+    loss's policy terms are off and only the value loss trains (a fresh critic's advantages
+    would push a trained policy at random)."""
+    return jnp.where(iteration >= warmup_iterations, 1.0, 0.0)
+
+
+def ppo_loss(networks, config: PPOConfig, warmup_iterations: int = 0):
+    """Brax's clipped PPO loss with GAE, as ``loss(params, minibatch, key, iteration)``;
+    the policy and entropy terms are off for the first ``warmup_iterations``."""
 
     def loss(params: PolicyParams, minibatch: Transition, key: jax.Array, iteration: jax.Array):
-        del iteration  # the plain PPO loss has no schedule
-        return ppo_losses.compute_ppo_loss(
+        total, metrics = ppo_losses.compute_ppo_loss(
             params=params,
             normalizer_params=params.normalizer,
             data=minibatch,
@@ -300,6 +307,11 @@ def ppo_loss(networks, config: PPOConfig):
             gae_lambda=config.gae_lambda,
             clipping_epsilon=config.clipping_epsilon,
         )
+        if warmup_iterations:
+            on = policy_terms_on(iteration, warmup_iterations)
+            total = on * (total - metrics["v_loss"]) + metrics["v_loss"]
+            metrics = {**metrics, "total_loss": total, "policy_terms_on": on}
+        return total, metrics
 
     return loss
 

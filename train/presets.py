@@ -168,14 +168,28 @@ class LocomotionConfig:
     Attributes:
         env: the env (rewards, command resampling, randomisation, pushes).
         ppo: PPO's hyper-parameters, the networks' sizes and the schedule.
-        init_from: a locomotion run whose last checkpoint (policy, value function,
-            normaliser; same network sizes) starts this one, to fine-tune a trained
-            policy; None starts from scratch.
+        init_from: what starts this run, to fine-tune a trained policy (same network
+            sizes): a locomotion run (its last checkpoint: policy, value function,
+            normaliser) or a policy directory such as ``robots/go2/policy`` (the policy
+            and its observation normaliser; the value function starts fresh, so give it
+            a ``critic_warmup``); None starts from scratch.
+        critic_warmup: share of the run's iterations, at its start, in which PPO's
+            policy and entropy terms are off and only the value function trains.
     """
 
     env: EnvConfig = EnvConfig()
     ppo: PPOConfig = PPOConfig()
     init_from: str | None = None
+    critic_warmup: float = 0.0
+
+    def __post_init__(self):
+        if not 0.0 <= self.critic_warmup < 1.0:
+            raise ConfigError(f"critic_warmup is a share of the run's iterations in [0, 1), "
+                              f"got {self.critic_warmup}")  # fmt: skip
+
+    @property
+    def warmup_iterations(self) -> int:
+        return round(self.critic_warmup * self.ppo.num_calls * self.ppo.iterations_per_call)
 
 
 _TINY_PPO = PPOConfig(num_envs=8, unroll_length=4, num_minibatches=2, num_updates_per_batch=1,
