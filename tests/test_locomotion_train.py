@@ -118,8 +118,10 @@ def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tm
         np.testing.assert_array_equal(a, b)
     record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
     assert record["loss/policy_terms_on"] == 0.0 and record["loss/v_loss"] > 0.0
-    # the normaliser keeps the file's statistics, refined by one iteration's batch
-    np.testing.assert_allclose(warmed.obs_mean, start.obs_mean, atol=0.5)
+    # the normaliser holds the file's statistics, so the policy acts as it did
+    np.testing.assert_allclose(warmed.obs_mean, start.obs_mean, rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(warmed.obs_std, start.obs_std, rtol=1e-4)
+    assert record["loss/kl_mean"] < 1e-3  # 2e-2 from the fixture's checkpoint, whose count is 64
     train_locomotion(config, "go2", out, progress=False)
     trained = load_policy(out / "policy")
     assert not np.array_equal(trained.kernels[0], start.kernels[0])

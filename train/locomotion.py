@@ -65,12 +65,11 @@ def export_policy(out: Path, env: LocomotionEnv, params: ppo.PolicyParams) -> Pa
     )
 
 
-def start_from(state: ppo.TrainingState, source: Path, robot: str, steps_per_iteration: int,
-               log) -> ppo.TrainingState:  # fmt: skip
+def start_from(state: ppo.TrainingState, source: Path, robot: str, log) -> ppo.TrainingState:
     """``state`` with trained parameters (fresh optimiser and counters), from a locomotion
     run's last checkpoint or from a policy directory (see ``LocomotionConfig.init_from``)."""
     if (source / POLICY_META_FILE).is_file():
-        return _start_from_policy(state, source, robot, steps_per_iteration, log)
+        return _start_from_policy(state, source, robot, log)
     manager = checkpoint.manager(source / "checkpoints")
     if manager.latest_step() is None:
         raise FileNotFoundError(
@@ -82,11 +81,17 @@ def start_from(state: ppo.TrainingState, source: Path, robot: str, steps_per_ite
     return state.replace(params=restored.params)
 
 
-def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str,
-                       steps_per_iteration: int, log) -> ppo.TrainingState:  # fmt: skip
+# What the statistics of a policy directory count as in the normaliser: a long run's (as a
+# checkpoint's count would be), so they hold. Counted as a few batches, the first ones, all
+# fresh from reset, pulled them halfway and changed the trained policy's actions (a KL of
+# 0.53 between consecutive iterations of the critic warm-up, against 4e-4 after it).
+POLICY_NORMALIZER_COUNT = 100_000_000
+
+
+def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str, log) -> ppo.TrainingState:
     """The policy MLP and its normaliser from ``source``; the value function stays as
-    initialised. The normaliser counts the file's statistics as one iteration's worth of
-    samples, so the first batches refine them instead of replacing them."""
+    initialised. The critic's observations begin with the policy's fields (noise-free), so
+    those take the file's statistics too; its privileged fields keep mean 0, std 1."""
     policy = load_policy(source)
     if policy.robot != robot:
         raise ConfigError(f"init_from {source}: a {policy.robot} policy, and this run trains {robot}")
@@ -102,12 +107,13 @@ def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str,
     for name, kernel, bias in zip(names, policy.kernels, policy.biases):
         layers[name] = {**layers[name], "kernel": jnp.asarray(kernel), "bias": jnp.asarray(bias)}
     norm = state.params.normalizer
-    count = float(steps_per_iteration)
-    mean, std = dict(norm.mean), dict(norm.std)
-    mean["policy"], std["policy"] = jnp.asarray(policy.obs_mean), jnp.asarray(policy.obs_std)
-    summed_variance = {k: jnp.square(v) * count for k, v in std.items()}  # the rest: mean 0, std 1
-    normalizer = norm.replace(count=UInt64(hi=0, lo=steps_per_iteration), mean=mean,
-                              std=std, summed_variance=summed_variance)  # fmt: skip
+    n = policy.observation_size
+    mean = {"policy": jnp.asarray(policy.obs_mean), "critic": norm.mean["critic"].at[:n].set(policy.obs_mean)}
+    std = {"policy": jnp.asarray(policy.obs_std), "critic": norm.std["critic"].at[:n].set(policy.obs_std)}
+    normalizer = norm.replace(
+        count=UInt64(hi=0, lo=POLICY_NORMALIZER_COUNT), mean=mean, std=std,
+        summed_variance={k: jnp.square(v) * POLICY_NORMALIZER_COUNT for k, v in std.items()},
+    )  # fmt: skip
     log(f"starting from the policy in {source} (the value function starts fresh)")
     params = state.params.replace(policy={**state.params.policy, "params": layers}, normalizer=normalizer)
     return state.replace(params=params)
@@ -150,8 +156,7 @@ def train_locomotion(
     if config.init_from:  # read by process 0; run_calls starts every process from its state
         def init_from():
             if checkpoint.manager(out / "checkpoints").latest_step() is None:
-                return start_from(state, Path(config.init_from), robot,
-                                  config.ppo.steps_per_iteration, log)  # fmt: skip
+                return start_from(state, Path(config.init_from), robot, log)
             return None
 
         state = distributed.run_on_primary(init_from) or state
