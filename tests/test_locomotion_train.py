@@ -121,7 +121,9 @@ def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tm
     # the normaliser holds the file's statistics, so the policy acts as it did
     np.testing.assert_allclose(warmed.obs_mean, start.obs_mean, rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(warmed.obs_std, start.obs_std, rtol=1e-4)
-    assert record["loss/kl_mean"] < 1e-3  # 2e-2 from the fixture's checkpoint, whose count is 64
+    # Brax's KL adds log(1 + 1e-5) per action: its floor, for a policy that acts as before
+    # (from the fixture's checkpoint, whose normaliser has counted 64 samples, it is 2e-2)
+    assert record["loss/kl_mean"] == pytest.approx(12 * np.log1p(1e-5), abs=1e-6)
     train_locomotion(config, "go2", out, progress=False)
     trained = load_policy(out / "policy")
     assert not np.array_equal(trained.kernels[0], start.kernels[0])

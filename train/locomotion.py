@@ -84,7 +84,7 @@ def start_from(state: ppo.TrainingState, source: Path, robot: str, log) -> ppo.T
 # What the statistics of a policy directory count as in the normaliser: a long run's (as a
 # checkpoint's count would be), so they hold. Counted as a few batches, the first ones, all
 # fresh from reset, pulled them halfway and changed the trained policy's actions (a KL of
-# 0.53 between consecutive iterations of the critic warm-up, against 4e-4 after it).
+# 0.53 between consecutive iterations of the critic warm-up; it is now Brax's floor, 1.2e-4).
 POLICY_NORMALIZER_COUNT = 100_000_000
 
 
