@@ -5,6 +5,8 @@
 # $OUT. Usage on the device machine, after the wheel install line:
 #   ROBOT=go2 PHASE1_MIN=5.6 PHASE2_MIN=3.1 SET1="--set env.rewards.termination=-10" \
 #     SET2="--set env.rewards.termination=-100" bash benchmarks/gpu_locomotion_two_phase.sh
+# INIT=DIR (a run, or a policy directory such as robots/go2/policy; add --set critic_warmup=…
+# to SET2 for the latter) skips phase 1 and starts phase 2 from DIR.
 set -euo pipefail
 export PYTHONUNBUFFERED=1
 OUT=${OUT:-/tmp/out}
@@ -12,14 +14,19 @@ RUNS=${RUNS:-/tmp/runs}
 mkdir -p "$RUNS"
 (nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/device.txt") || true
 t0=$(date +%s)
-lovon train locomotion --preset "${PRESET:-gpu}" --robot "$ROBOT" --out "$RUNS/$ROBOT-phase1" \
-  --max-minutes "$PHASE1_MIN" ${SET1:-} 2>&1 | tee "$OUT/train_${ROBOT}_phase1.log"
+PHASES="phase2"
+if [ -z "${INIT:-}" ]; then
+  lovon train locomotion --preset "${PRESET:-gpu}" --robot "$ROBOT" --out "$RUNS/$ROBOT-phase1" \
+    --max-minutes "$PHASE1_MIN" ${SET1:-} 2>&1 | tee "$OUT/train_${ROBOT}_phase1.log"
+  INIT="$RUNS/$ROBOT-phase1"
+  PHASES="phase1 phase2"
+fi
 t1=$(date +%s)
 lovon train locomotion --preset "${PRESET:-gpu}" --robot "$ROBOT" --out "$RUNS/$ROBOT-phase2" \
-  --max-minutes "$PHASE2_MIN" --set init_from="$RUNS/$ROBOT-phase1" ${SET2:-} 2>&1 \
+  --max-minutes "$PHASE2_MIN" --set init_from="$INIT" ${SET2:-} 2>&1 \
   | tee "$OUT/train_${ROBOT}_phase2.log"
 t2=$(date +%s)
 echo "phase 1: $((t1 - t0)) s, phase 2: $((t2 - t1)) s, both commands: $((t2 - t0)) s" | tee "$OUT/two_phase_time.txt"
-for phase in phase1 phase2; do  # one file per run: $OUT keeps only files two folders down
+for phase in $PHASES; do  # one file per run: $OUT keeps only files two folders down
   tar czf "$OUT/$ROBOT-$phase.tgz" --exclude=tb -C "$RUNS" "$ROBOT-$phase"
 done
