@@ -110,7 +110,7 @@ def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tm
     source = cut_and_resumed[0] / "policy"
     config = apply_overrides(locomotion_preset("test", "go2"),
                              [f"init_from={source}", "critic_warmup=0.5"])  # fmt: skip
-    assert config.warmup_iterations == 1
+    assert config.ppo.iterations_in(config.critic_warmup) == 1
     out = tmp_path / "run"
     train_locomotion(config, "go2", out, progress=False, max_seconds=0.0)
     start, warmed = load_policy(source), load_policy(out / "policy")

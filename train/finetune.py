@@ -220,9 +220,9 @@ def make_loss(networks, config: NavigationConfig, models: LanguageModels, synthe
     The L2MM runs once per minibatch: its outputs feed both Brax's PPO loss and the
     imitation term (a second pass would double the update's cost, nine tenths of
     a call on a GPU)."""
-    total_iterations = config.ppo.num_calls * config.ppo.iterations_per_call
+    total_iterations = config.ppo.num_iterations
     num_synthetic = int(synthetic["cur_len"].shape[0])
-    warmup_iterations = round(config.critic_warmup * total_iterations)
+    warmup_iterations = config.ppo.iterations_in(config.critic_warmup)
 
     def loss(params: ppo.PolicyParams, minibatch, key, iteration):
         key_ppo, key_syn = jax.random.split(key)

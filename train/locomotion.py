@@ -102,10 +102,6 @@ def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str, log) 
             f"init_from {source}: its layers are {theirs}, this run's policy network's {ours}; "
             f"set ppo.policy_hidden={policy.meta['hidden_sizes']} (and the same env observations)"
         )
-    layers = dict(state.params.policy["params"])
-    names = sorted(layers, key=lambda n: int(n.split("_")[-1]))  # as ppo.policy_mlp_arrays
-    for name, kernel, bias in zip(names, policy.kernels, policy.biases):
-        layers[name] = {**layers[name], "kernel": jnp.asarray(kernel), "bias": jnp.asarray(bias)}
     norm = state.params.normalizer
     n = policy.observation_size
     mean = {"policy": jnp.asarray(policy.obs_mean), "critic": norm.mean["critic"].at[:n].set(policy.obs_mean)}
@@ -115,7 +111,8 @@ def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str, log) 
         summed_variance={k: jnp.square(v) * POLICY_NORMALIZER_COUNT for k, v in std.items()},
     )  # fmt: skip
     log(f"starting from the policy in {source} (the value function starts fresh)")
-    params = state.params.replace(policy={**state.params.policy, "params": layers}, normalizer=normalizer)
+    policy_params = ppo.with_policy_mlp_arrays(state.params.policy, policy.kernels, policy.biases)
+    params = state.params.replace(policy=policy_params, normalizer=normalizer)
     return state.replace(params=params)
 
 
@@ -162,7 +159,7 @@ def train_locomotion(
         state = distributed.run_on_primary(init_from) or state
     log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
         f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
-    loss = ppo.ppo_loss(networks, config.ppo, config.warmup_iterations)
+    loss = ppo.ppo_loss(networks, config.ppo, config.ppo.iterations_in(config.critic_warmup))
     state, run = ppo_loop.run_calls(out, state, env_fns, networks, optimizer, config.ppo, mesh,
                                     log=log, loss=loss, max_seconds=max_seconds)  # fmt: skip
     summary = {"stage": "locomotion", "robot": robot, **run}

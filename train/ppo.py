@@ -108,11 +108,19 @@ class PPOConfig:
     @property
     def sgd_steps(self) -> int:
         """SGD steps of the whole run."""
-        return self.num_calls * self.iterations_per_call * self.num_minibatches * self.num_updates_per_batch
+        return self.num_iterations * self.num_minibatches * self.num_updates_per_batch
 
     @property
     def num_calls(self) -> int:
         return max(1, -(-self.num_timesteps // self.steps_per_call))
+
+    @property
+    def num_iterations(self) -> int:
+        return self.num_calls * self.iterations_per_call
+
+    def iterations_in(self, share: float) -> int:
+        """The run's first ``share`` of its iterations, as a count (e.g. a critic warm-up)."""
+        return round(share * self.num_iterations)
 
     def check(self, num_devices: int) -> None:
         """Raises ConfigError for sizes that do not divide (naming the numbers)."""
@@ -432,10 +440,23 @@ def summarize(metrics: dict) -> dict[str, float]:
     return host
 
 
+def _layer_names(policy_params) -> list[str]:
+    """The Brax policy MLP's ``hidden_<i>`` layers, in layer order."""
+    return sorted(policy_params["params"], key=lambda n: int(n.split("_")[-1]))
+
+
 def policy_mlp_arrays(policy_params) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The Brax policy MLP's ``hidden_<i>`` kernels and biases, in layer order."""
     layers = policy_params["params"]
-    names = sorted(layers, key=lambda n: int(n.split("_")[-1]))
-    kernels = [np.asarray(layers[n]["kernel"], np.float32) for n in names]
-    biases = [np.asarray(layers[n]["bias"], np.float32) for n in names]
+    kernels = [np.asarray(layers[n]["kernel"], np.float32) for n in _layer_names(policy_params)]
+    biases = [np.asarray(layers[n]["bias"], np.float32) for n in _layer_names(policy_params)]
     return kernels, biases
+
+
+def with_policy_mlp_arrays(policy_params, kernels, biases):
+    """``policy_params`` with its layers' kernels and biases replaced, in layer order (the
+    inverse of :func:`policy_mlp_arrays`; the shapes must match)."""
+    layers = dict(policy_params["params"])
+    for name, kernel, bias in zip(_layer_names(policy_params), kernels, biases):
+        layers[name] = {**layers[name], "kernel": jnp.asarray(kernel), "bias": jnp.asarray(bias)}
+    return {**policy_params, "params": layers}

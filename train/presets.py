@@ -187,10 +187,6 @@ class LocomotionConfig:
             raise ConfigError(f"critic_warmup is a share of the run's iterations in [0, 1), "
                               f"got {self.critic_warmup}")  # fmt: skip
 
-    @property
-    def warmup_iterations(self) -> int:
-        return round(self.critic_warmup * self.ppo.num_calls * self.ppo.iterations_per_call)
-
 
 _TINY_PPO = PPOConfig(num_envs=8, unroll_length=4, num_minibatches=2, num_updates_per_batch=1,
                       num_timesteps=64, iterations_per_call=1, policy_hidden=(16, 16),
