@@ -158,13 +158,35 @@ class _Feet(NamedTuple):
     next_air_time: jax.Array  # [n_feet] s, reset where the foot is down
 
 
+FAST_STREAM = 0x66617374
+"""``fold_in`` data of the fast-walk draws' key."""
+FAST_SHARE = 0.8
+"""A fast walk's planar command is at least this share of the robot's range (where the
+shipped Go2 and B2 fall most: 30 of the Go2's 39 falls in 3,328 pushed episodes came at
+|vx| >= 0.8 m/s, docs/locomotion.md)."""
+
+
 def sample_command(
-    key: jax.Array, low: jax.Array, high: jax.Array, zero_prob: float, turn_prob: float = 0.0
+    key: jax.Array,
+    low: jax.Array,
+    high: jax.Array,
+    zero_prob: float,
+    turn_prob: float = 0.0,
+    fast_prob: float = 0.0,
 ) -> jax.Array:
     """A (vx, vy, wz) command [3], uniform in [low, high]; zeros with zero_prob; else
-    with turn_prob a turn on the spot (vx = vy = 0)."""
+    with turn_prob a turn on the spot (vx = vy = 0); else with fast_prob a fast walk: the
+    planar part rescaled, direction kept, so that its largest share of its limit (high
+    for a positive component, -low for a negative one) is uniform in [FAST_SHARE, 1]."""
     key_value, key_zero, key_turn = jax.random.split(key, 3)
+    # Its own stream: with fast_prob = 0 the commands are those drawn before it existed.
+    key_fast, key_share = jax.random.split(jax.random.fold_in(key, FAST_STREAM))
     value = jax.random.uniform(key_value, (3,), minval=low, maxval=high)
+    limit = jnp.where(value[:2] >= 0.0, high[:2], -low[:2])
+    share = jnp.max(jnp.abs(value[:2]) / jnp.maximum(limit, 1e-6))
+    target = jax.random.uniform(key_share, (), minval=FAST_SHARE, maxval=1.0)
+    fast = jax.random.bernoulli(key_fast, fast_prob) & (share > 1e-3)
+    value = jnp.where(fast, value.at[:2].multiply(target / jnp.maximum(share, 1e-3)), value)
     turn = jax.random.bernoulli(key_turn, turn_prob)
     value = jnp.where(turn, value * jnp.asarray([0.0, 0.0, 1.0]), value)
     return jnp.where(jax.random.bernoulli(key_zero, zero_prob), 0.0, value)
@@ -285,7 +307,7 @@ class LocomotionEnv:
         domain = self.sample_domain(key_domain)
         command = sample_command(
             key_command, self._command_low, self._command_high, c.zero_command_prob,
-            c.turn_in_place_prob,
+            c.turn_in_place_prob, c.fast_command_prob,
         )
         last_action = jnp.zeros(self.action_size, jnp.float32)
         contact = jnp.asarray(self._home_contact)
@@ -342,6 +364,7 @@ class LocomotionEnv:
                 self._command_high,
                 self.config.zero_command_prob,
                 self.config.turn_in_place_prob,
+                self.config.fast_command_prob,
             ),
             state.command,
         )

@@ -162,6 +162,9 @@ class EnvConfig:
         turn_in_place_prob: probability that a drawn (non-zero) command turns on the
             spot (vx = vy = 0), as LOVON's search does: uniform commands almost never
             have vx = vy = 0, and a policy trained on them turns only while walking.
+        fast_command_prob: probability that a drawn walking command is rescaled to the
+            fastest fifth of the range (``sample_command``), where the policies fall
+            most; 0 keeps commands uniform. Evaluation always draws uniformly.
         noise_level: multiplies every observation-noise amplitude (0 = no noise).
         noise_ang_vel: base angular velocity noise amplitude, rad/s.
         noise_gravity: projected gravity noise amplitude (unit vector).
@@ -192,6 +195,7 @@ class EnvConfig:
     command_resample_s: float = 10.0
     zero_command_prob: float = 0.1
     turn_in_place_prob: float = 0.2
+    fast_command_prob: float = 0.0
     noise_level: float = 1.0
     noise_ang_vel: float = 0.2
     noise_gravity: float = 0.05
@@ -235,6 +239,6 @@ def check_config(config: EnvConfig, base_mass: float) -> None:
             f"EnvConfig: base mass {base_mass:.3f} kg x {config.mass_scale_range[0]} "
             f"+ {config.added_base_mass_range[0]} kg = {lightest:.3f} kg must be positive"
         )
-    for name in ("zero_command_prob", "turn_in_place_prob"):
+    for name in ("zero_command_prob", "turn_in_place_prob", "fast_command_prob"):
         if not 0.0 <= getattr(config, name) <= 1.0:
             raise ValueError(f"EnvConfig.{name} = {getattr(config, name)} must be in [0, 1]")

@@ -193,11 +193,14 @@ def _resolve_path(run: Path) -> PolicySource:
 
 
 def eval_env_config(env: EnvConfig, config: LocomotionEvalConfig) -> EnvConfig:
-    """The training env, one command per episode of ``config.seconds``."""
+    """The training env, one command per episode of ``config.seconds``, drawn uniformly
+    over the robot's ranges (a run trained on more fast commands is measured on the same
+    commands as any other)."""
     return dataclasses.replace(
         env,
         episode_length_s=config.seconds,
         command_resample_s=config.seconds,
+        fast_command_prob=0.0,
         push_max_speed=env.push_max_speed if config.pushes else 0.0,
     )
 

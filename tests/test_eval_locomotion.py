@@ -212,6 +212,15 @@ def test_eval_config_checks() -> None:
         ev.LocomotionEvalConfig(video_fps=0).check()
 
 
+def test_the_eval_draws_commands_uniformly_whatever_the_training_drew() -> None:
+    from lovon_jax.envs.locomotion import EnvConfig
+
+    trained = EnvConfig(fast_command_prob=0.5, push_max_speed=0.75)
+    env = ev.eval_env_config(trained, ev.LocomotionEvalConfig(seconds=8.0))
+    assert env.fast_command_prob == 0.0
+    assert (env.episode_length_s, env.command_resample_s, env.push_max_speed) == (8.0, 8.0, 0.75)
+
+
 def test_cli_eval_locomotion(run_dir, tmp_path, capsys) -> None:
     out = tmp_path / "report"
     argv = ["eval", "locomotion", str(run_dir), *TINY_FLAGS, "--out", str(out)]

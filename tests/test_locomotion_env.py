@@ -7,6 +7,7 @@ module fixture) and one fused reset+step for each of B2 and H1-2.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import types
 
@@ -239,6 +240,36 @@ def test_command_sampling_includes_standing():
     moving = commands[~zero]
     assert (moving >= np.asarray(low)).all() and (moving <= np.asarray(high)).all()
     assert moving.std(axis=0).min() > 0.2
+
+
+def test_fast_commands_fill_the_top_of_the_range():
+    spec = robots.load_spec("go2")
+    low, high = jnp.asarray(spec.command_low), jnp.asarray(spec.command_high)
+    keys = jax.random.split(jax.random.key(4), 2000)
+
+    def draw(fast_prob):
+        sample = lambda k: loco.sample_command(k, low, high, 0.1, 0.2, fast_prob)
+        return np.asarray(jax.vmap(sample)(keys))
+
+    uniform, fast = draw(0.0), draw(1.0)
+    # The fast draws have their own key stream: without them the commands are unchanged.
+    np.testing.assert_array_equal(
+        uniform, np.asarray(jax.vmap(lambda k: loco.sample_command(k, low, high, 0.1, 0.2))(keys))
+    )
+    walking = (fast[:, :2] != 0.0).any(axis=-1)
+    assert 0.6 < walking.mean() < 0.8  # zero and turn-on-the-spot commands stay as they were
+    limit = np.where(fast[:, :2] >= 0.0, np.asarray(high[:2]), -np.asarray(low[:2]))
+    share = np.abs(fast[:, :2] / limit).max(axis=-1)[walking]
+    assert share.min() >= loco.FAST_SHARE - 1e-6 and share.max() <= 1.0 + 1e-6
+    assert (fast >= np.asarray(low) - 1e-6).all() and (fast <= np.asarray(high) + 1e-6).all()
+    np.testing.assert_array_equal(fast[:, 2], uniform[:, 2])  # the turn rate is not rescaled
+    # Direction kept: each fast walk is its uniform draw scaled up.
+    cos = (fast[walking, :2] * uniform[walking, :2]).sum(-1) / (
+        np.linalg.norm(fast[walking, :2], axis=-1) * np.linalg.norm(uniform[walking, :2], axis=-1)
+    )
+    assert cos.min() > 1.0 - 1e-5
+    with pytest.raises(ValueError, match="fast_command_prob"):
+        loco.make_env("go2", dataclasses.replace(loco.EnvConfig(), fast_command_prob=1.5))
 
 
 def test_domain_randomization_is_keyed(go2):
