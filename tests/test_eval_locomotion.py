@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 import pytest
 from locomotion_helpers import save_random_policy
+from lovon_jax.envs.locomotion import EnvConfig
 from lovon_jax.train.presets import LocomotionConfig
 
 from lovon_jax import config as config_lib
@@ -213,8 +214,6 @@ def test_eval_config_checks() -> None:
 
 
 def test_the_eval_draws_commands_uniformly_whatever_the_training_drew() -> None:
-    from lovon_jax.envs.locomotion import EnvConfig
-
     trained = EnvConfig(fast_command_prob=0.5, push_max_speed=0.75)
     env = ev.eval_env_config(trained, ev.LocomotionEvalConfig(seconds=8.0))
     assert env.fast_command_prob == 0.0

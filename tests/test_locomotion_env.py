@@ -263,7 +263,7 @@ def test_fast_commands_fill_the_top_of_the_range():
     assert share.min() >= loco.FAST_SHARE - 1e-6 and share.max() <= 1.0 + 1e-6
     assert (fast >= np.asarray(low) - 1e-6).all() and (fast <= np.asarray(high) + 1e-6).all()
     np.testing.assert_array_equal(fast[:, 2], uniform[:, 2])  # the turn rate is not rescaled
-    # Direction kept: each fast walk is its uniform draw scaled up.
+    # Direction kept: each fast walk is its uniform draw rescaled.
     cos = (fast[walking, :2] * uniform[walking, :2]).sum(-1) / (
         np.linalg.norm(fast[walking, :2], axis=-1) * np.linalg.norm(uniform[walking, :2], axis=-1)
     )
