@@ -447,9 +447,9 @@ def _layer_names(policy_params) -> list[str]:
 
 def policy_mlp_arrays(policy_params) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The Brax policy MLP's ``hidden_<i>`` kernels and biases, in layer order."""
-    layers = policy_params["params"]
-    kernels = [np.asarray(layers[n]["kernel"], np.float32) for n in _layer_names(policy_params)]
-    biases = [np.asarray(layers[n]["bias"], np.float32) for n in _layer_names(policy_params)]
+    layers, names = policy_params["params"], _layer_names(policy_params)
+    kernels = [np.asarray(layers[n]["kernel"], np.float32) for n in names]
+    biases = [np.asarray(layers[n]["bias"], np.float32) for n in names]
     return kernels, biases
 
 
