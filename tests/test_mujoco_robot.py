@@ -264,8 +264,16 @@ def test_shipped_go2_policy_walks() -> None:
 
 # (robot, command, tolerance on the commanded axis' mean, m/s or rad/s): LOVON's search
 # turns on the spot, its approach walks forward; the quadrupeds also step back and aside.
+# Slow turns both ways: a policy that stands still at 0.2 rad/s (one Go2 refinement did,
+# and lost 11 points of multigoal success to searches that did not turn) fails here.
 SHIPPED_MOVES = [
     ("go2", (0.0, 0.0, 0.3), 0.075),
+    ("go2", (0.0, 0.0, 0.2), 0.075),
+    ("go2", (0.0, 0.0, -0.2), 0.075),
+    ("b2", (0.0, 0.0, 0.2), 0.1),
+    ("b2", (0.0, 0.0, -0.2), 0.1),
+    ("h1_2", (0.0, 0.0, 0.2), 0.05),
+    ("h1_2", (0.0, 0.0, -0.2), 0.05),
     ("go2", (-0.5, 0.0, 0.0), 0.075),
     ("go2", (0.0, 0.3, 0.0), 0.075),
     ("b2", (0.5, 0.0, 0.0), 0.1),
