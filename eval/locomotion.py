@@ -15,6 +15,12 @@ randomisation, observation noise and pushes. Measured, after the first
                            the distance walked (J/m); tau and qdot are those at the
                            end of each control step (its last physics substep)
 
+Then a sweep on plain MuJoCo (the runtime's CPU robot: no noise, no randomisation, no
+pushes): each of :data:`SWEEP_COMMANDS` for ``sweep_seconds`` from the home pose, the mean
+velocity after :data:`SWEEP_SETTLE_S`. It shows what the randomised episodes hide: one Go2
+policy stood still at a 0.2 rad/s turn on the spot there, with the same yaw error in the
+episodes as the policy before it, and its navigator's searches ran out of time.
+
 Written to DIR (default: the stage's ``report/``): ``locomotion_eval.json``,
 ``report.md``, ``tracking.png`` (commanded vs achieved velocity) and
 ``locomotion.mp4`` (episode 0 replayed on plain MuJoCo with a tracking camera).
@@ -60,6 +66,16 @@ EVAL_FILE = "locomotion_eval.json"
 REPORT_FILE = "report.md"
 
 
+SWEEP_COMMANDS = (
+    (0.5, 0.0, 0.0), (0.8, 0.0, 0.0), (-0.5, 0.0, 0.0), (0.0, 0.3, 0.0),
+    (0.0, 0.0, 0.2), (0.0, 0.0, -0.2), (0.0, 0.0, 0.3), (0.0, 0.0, -0.3),
+    (0.0, 0.0, 0.6), (0.0, 0.0, -0.8),
+)  # fmt: skip
+"""Walks, a side step and turns on the spot, slow ones both ways (LOVON's search turns
+at 0.3 rad/s); each is clamped to the robot's command ranges."""
+SWEEP_SETTLE_S = 2.0
+
+
 @dataclasses.dataclass(frozen=True)
 class LocomotionEvalConfig:
     """How a locomotion policy is evaluated.
@@ -78,6 +94,7 @@ class LocomotionEvalConfig:
         fast_compile: compile the rollout without XLA's backend optimisations
             (a quarter less compile time on the CPU, slower steps: for tests and
             short CPU evals).
+        sweep_seconds: length of each plain-MuJoCo sweep command, s (0: no sweep).
     """
 
     episodes: int = 128
@@ -91,6 +108,7 @@ class LocomotionEvalConfig:
     video_height: int = 270
     video_fps: int = 25
     fast_compile: bool = False
+    sweep_seconds: float = 10.0
 
     def check(self) -> None:
         """Raises ValueError naming a field that is out of range."""
@@ -104,6 +122,11 @@ class LocomotionEvalConfig:
             )
         if self.video_seconds < 0.0 or self.video_fps < 1:
             raise ValueError("video_seconds must be >= 0 and video_fps >= 1")
+        if self.sweep_seconds != 0.0 and not self.sweep_seconds > SWEEP_SETTLE_S:
+            raise ValueError(
+                f"sweep_seconds ({self.sweep_seconds}) must be 0 (no sweep) or exceed "
+                f"{SWEEP_SETTLE_S} s"
+            )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -291,6 +314,36 @@ def run_episodes(
     }
 
 
+def command_sweep(
+    policy_dir: str | Path,
+    commands=SWEEP_COMMANDS,
+    seconds: float = 10.0,
+    settle_s: float = SWEEP_SETTLE_S,
+) -> list[dict[str, Any]]:
+    """Each command for ``seconds`` on plain MuJoCo from the home pose: the command as
+    clamped, the mean (vx, vy, wz) in the base frame after ``settle_s``, and whether
+    the robot fell."""
+    from lovon_jax.runtime.mujoco_robot import MujocoRobot
+
+    rows = []
+    with MujocoRobot.from_policy_dir(policy_dir) as robot:
+        for command in commands:
+            robot.reset()
+            clamped = robot.set_command(*command)
+            achieved, fell = [], False
+            for i in range(round(seconds / robot.control_dt)):
+                state = robot.step()
+                fell |= bool(state.fallen)
+                if i * robot.control_dt >= settle_s:
+                    achieved.append([*state.lin_vel[:2], state.ang_vel[2]])
+            rows.append({
+                "command": [round(float(c), 3) for c in clamped],
+                "achieved": [round(float(a), 3) for a in np.mean(achieved, axis=0)],
+                "fell": fell,
+            })  # fmt: skip
+    return rows
+
+
 # -- metrics (NumPy) --------------------------------------------------------------
 
 
@@ -462,6 +515,13 @@ def evaluate_locomotion(
         "seconds": config.seconds,
         "seed": config.seed,
         "settle_s": config.settle_s,
+        "sweep": (
+            command_sweep(source.policy_dir, seconds=config.sweep_seconds)
+            if config.sweep_seconds
+            else []
+        ),
+        "sweep_seconds": config.sweep_seconds,
+        "sweep_settle_s": SWEEP_SETTLE_S,
         "pushes": bool(env.config.push_max_speed > 0.0),
         "push_interval_s": env.config.push_interval_s,
         "push_max_speed": env.config.push_max_speed,

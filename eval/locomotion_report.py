@@ -142,6 +142,7 @@ def markdown_report(results: dict) -> str:
         lines.append(
             f"| {label} | {_cell(m[key])} | {'' if target is None else f'<= {target:g}'} |"
         )
+    lines += _sweep_lines(results)
     lines += _fall_lines(results.get("falls", []))
     if results.get("falls"):
         lines += _condition_lines(results["falls_by_condition"])
@@ -153,6 +154,30 @@ def markdown_report(results: dict) -> str:
     else:
         lines.append(f"No video: {results.get('video_error', 'disabled')}")
     return "\n".join(lines) + "\n"
+
+
+def _sweep_lines(results: dict) -> list[str]:
+    if not results.get("sweep"):
+        return []
+    lines = [
+        "",
+        (
+            f"Plain MuJoCo (no noise, no randomisation, no pushes), one command for "
+            f"{results['sweep_seconds']:g} s from the home pose, the mean after "
+            f"{results['sweep_settle_s']:g} s:"
+        ),
+        "",
+        "| command (vx, vy, wz) | achieved (vx, vy, wz) | largest error | fell |",
+        "| --- | --- | --- | --- |",
+    ]
+    for row in results["sweep"]:
+        error = max(abs(a - c) for a, c in zip(row["achieved"], row["command"]))
+        command = ", ".join(f"{c:+.2f}" for c in row["command"])
+        achieved = ", ".join(f"{a:+.2f}" for a in row["achieved"])
+        lines.append(
+            f"| {command} | {achieved} | {error:.2f} | {'yes' if row['fell'] else ''} |"
+        )
+    return lines
 
 
 _CONDITION_LABELS = {"added_base_mass_kg": "payload (kg)", "friction_scale": "friction scale"}

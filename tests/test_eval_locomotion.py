@@ -37,9 +37,10 @@ TINY = ev.LocomotionEvalConfig(
     video_width=160,
     video_height=96,
     fast_compile=True,
+    sweep_seconds=2.5,
 )
 TINY_FLAGS = ["--episodes", "4", "--seconds", "1", "--set", "settle_s=0.2",
-              "--set", "fast_compile=true"]  # fmt: skip
+              "--set", "fast_compile=true", "--set", "sweep_seconds=2.5"]  # fmt: skip
 
 
 def make_run(
@@ -75,6 +76,8 @@ def test_the_report_files_are_written(results, run_dir) -> None:
     assert stored["metrics"] == results["metrics"]
     report = (out / ev.REPORT_FILE).read_text()
     assert "linear-velocity error" in report and ev.PLOT_FILE in report
+    assert len(stored["sweep"]) == len(ev.SWEEP_COMMANDS) and "Plain MuJoCo" in report
+    assert report.count("| +0.00, +0.00, +0.20 |") == 1  # the slow turn's row
     assert (out / ev.PLOT_FILE).stat().st_size > 10_000
     assert results["video"] == ev.VIDEO_FILE, results.get("video_error")
     capture = cv2.VideoCapture(str(out / ev.VIDEO_FILE))
@@ -211,6 +214,23 @@ def test_eval_config_checks() -> None:
         ev.LocomotionEvalConfig(seconds=0.5).check()
     with pytest.raises(ValueError, match="video"):
         ev.LocomotionEvalConfig(video_fps=0).check()
+    with pytest.raises(ValueError, match="sweep_seconds"):
+        ev.LocomotionEvalConfig(sweep_seconds=1.0).check()
+
+
+def test_the_sweep_tells_a_policy_that_turns_from_one_that_stands(tmp_path) -> None:
+    """On plain MuJoCo the shipped Go2 turns on the spot at the search's rate and below;
+    a policy whose actions are all zero holds its joints at the home pose and does not
+    turn (for 2.5 s: without balance it sinks after about 3). Commands are clamped to the
+    robot's ranges (the Go2's wz to 1 rad/s)."""
+    commands = [(0.0, 0.0, 0.3), (0.0, 0.0, -0.2), (0.0, 0.0, 5.0)]
+    shipped = ev.command_sweep(Path(robots.robot_dir("go2")) / "policy", commands, seconds=4.0)
+    assert [row["command"] for row in shipped] == [[0.0, 0.0, 0.3], [0.0, 0.0, -0.2], [0.0, 0.0, 1.0]]
+    for row in shipped[:2]:
+        assert abs(row["achieved"][2] - row["command"][2]) <= 0.075 and not row["fell"], row
+    standing = save_random_policy(tmp_path / "standing", "go2", gain=0.0)
+    for row in ev.command_sweep(standing, commands[:2], seconds=2.5, settle_s=0.5):
+        assert abs(row["achieved"][2]) <= 0.05 and not row["fell"], row
 
 
 def test_the_eval_draws_commands_uniformly_whatever_the_training_drew() -> None:

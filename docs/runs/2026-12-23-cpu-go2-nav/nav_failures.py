@@ -20,7 +20,7 @@ from lovon_jax.eval.navigation import PolicyChoice, per_episode, run_episodes
 
 def failures(run: str, scenario: str, episodes: int, seed: int, policy_dir: str) -> dict:
     out = run_episodes(PolicyChoice(run), "go2", "heldout", scenario, episodes, False, seed, policy_dir)
-    arr, trace, final = per_episode(out), out["trace"], out["final"]
+    arr, trace = per_episode(out), out["trace"]
     pose, motion, mission = trace["pose"], trace["motion"], trace["mission"]
     speed = np.linalg.norm(trace["velocity"][..., :2], axis=-1)
     yaw_rate = np.abs(np.diff(np.unwrap(pose[..., 2], axis=0), axis=0)) / out["env"].config.control_dt
