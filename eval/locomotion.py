@@ -337,8 +337,8 @@ def command_sweep(
                 if i * robot.control_dt >= settle_s:
                     achieved.append([*state.lin_vel[:2], state.ang_vel[2]])
             rows.append({
-                "command": [round(float(c), 3) for c in clamped],
-                "achieved": [round(float(a), 3) for a in np.mean(achieved, axis=0)],
+                "command": [float(c) for c in clamped],
+                "achieved": [float(a) for a in np.mean(achieved, axis=0)],
                 "fell": fell,
             })  # fmt: skip
     return rows

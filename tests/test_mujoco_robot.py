@@ -23,6 +23,7 @@ import pytest
 from locomotion_helpers import save_random_policy
 
 from lovon_jax import robots
+from lovon_jax.eval.locomotion import command_sweep
 from lovon_jax.runtime.locomotion_policy import (
     PolicyFileError,
     load_policy,
@@ -288,17 +289,10 @@ SHIPPED_MOVES = [
 def test_shipped_policies_follow_turns_and_steps(robot_name, command, tolerance) -> None:
     """Each shipped policy follows the command for 10 s on plain MuJoCo without falling:
     the commanded axis' mean after 1 s is within ``tolerance``, the others stay small."""
-    settle_s, seconds = 1.0, 10.0
     axis = int(np.flatnonzero(command)[0])
-    achieved = []
-    with mr.MujocoRobot.from_policy_dir(Path(robots.robot_dir(robot_name)) / "policy") as sim:
-        sim.reset()
-        sim.set_command(*command)
-        for i in range(round(seconds / sim.control_dt)):
-            state = sim.step()
-            assert not state.fallen, f"{command}: fell at t = {state.time:.2f} s"
-            if (i + 1) * sim.control_dt > settle_s:
-                achieved.append([*state.lin_vel[:2], state.ang_vel[2]])
-    mean = np.mean(achieved, axis=0)
+    policy_dir = Path(robots.robot_dir(robot_name)) / "policy"
+    (row,) = command_sweep(policy_dir, [command], seconds=10.0, settle_s=1.0)
+    assert not row["fell"], f"{command}: fell"
+    mean = np.asarray(row["achieved"])
     assert abs(mean[axis] - command[axis]) <= tolerance, mean
     assert np.all(np.abs(np.delete(mean, axis)) <= 0.15), mean
