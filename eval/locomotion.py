@@ -216,14 +216,18 @@ def _resolve_path(run: Path) -> PolicySource:
 
 
 def eval_env_config(env: EnvConfig, config: LocomotionEvalConfig) -> EnvConfig:
-    """The training env, one command per episode of ``config.seconds``, drawn uniformly
-    over the robot's ranges (a run trained on more fast commands is measured on the same
-    commands as any other)."""
+    """The training env, one command per episode of ``config.seconds``, drawn with the
+    default mix (uniform over the robot's ranges, EnvConfig's shares of standing and of
+    turns on the spot), so that a run trained on another mix of commands is measured on
+    the same commands as any other."""
+    default = EnvConfig()
     return dataclasses.replace(
         env,
         episode_length_s=config.seconds,
         command_resample_s=config.seconds,
-        fast_command_prob=0.0,
+        zero_command_prob=default.zero_command_prob,
+        turn_in_place_prob=default.turn_in_place_prob,
+        fast_command_prob=default.fast_command_prob,
         push_max_speed=env.push_max_speed if config.pushes else 0.0,
     )
 

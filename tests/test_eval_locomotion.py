@@ -233,10 +233,11 @@ def test_the_sweep_tells_a_policy_that_turns_from_one_that_stands(tmp_path) -> N
         assert abs(row["achieved"][2]) <= 0.05 and not row["fell"], row
 
 
-def test_the_eval_draws_commands_uniformly_whatever_the_training_drew() -> None:
-    trained = EnvConfig(fast_command_prob=0.5, push_max_speed=0.75)
+def test_the_eval_draws_the_default_command_mix_whatever_the_training_drew() -> None:
+    trained = EnvConfig(zero_command_prob=0.3, turn_in_place_prob=0.4, fast_command_prob=0.5,
+                        push_max_speed=0.75)  # fmt: skip
     env = ev.eval_env_config(trained, ev.LocomotionEvalConfig(seconds=8.0))
-    assert env.fast_command_prob == 0.0
+    assert (env.zero_command_prob, env.turn_in_place_prob, env.fast_command_prob) == (0.1, 0.2, 0.0)
     assert (env.episode_length_s, env.command_resample_s, env.push_max_speed) == (8.0, 8.0, 0.75)
 
 
