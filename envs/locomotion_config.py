@@ -164,7 +164,8 @@ class EnvConfig:
             have vx = vy = 0, and a policy trained on them turns only while walking.
         fast_command_prob: probability that a drawn walking command is rescaled to the
             fastest fifth of the range (``sample_command``), where the policies fall
-            most; 0 keeps commands uniform. Evaluation always draws uniformly.
+            most; 0 keeps commands uniform. Evaluation always draws the default mix
+            (``eval_env_config``).
         noise_level: multiplies every observation-noise amplitude (0 = no noise).
         noise_ang_vel: base angular velocity noise amplitude, rad/s.
         noise_gravity: projected gravity noise amplitude (unit vector).

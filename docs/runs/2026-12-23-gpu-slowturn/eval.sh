@@ -7,9 +7,12 @@
 #    seeds 3-12 of its push-0.5 eval, for the Go2 and then the B2: the same episodes as the
 #    shipped policies' 13 seeds in ../2026-12-18-cpu-go2-continue/.
 cd /work/main; export PATH=/work/venv/bin:$PATH
-R=runs/s22; E=runs/s22/eval; mkdir -p $E
-for P in multigoal:new:$R/go2-phase2/policy multigoal:shipped:robots/go2/policy \
-         displaced:new:$R/go2-phase2/policy displaced:shipped:robots/go2/policy; do
+R=runs/s22; E=runs/s22/eval; mkdir -p $E $R/go2-old/policy
+for F in policy.json policy.safetensors; do  # the Go2 shipped before this session
+  git show 65d0c26:robots/go2/policy/$F > $R/go2-old/policy/$F
+done
+for P in multigoal:new:$R/go2-phase2/policy multigoal:shipped:$R/go2-old/policy \
+         displaced:new:$R/go2-phase2/policy displaced:shipped:$R/go2-old/policy; do
   S=${P%%:*}; P=${P#*:}
   lovon eval navigation --policy bundles/go2-gpu --robot go2 --scenario $S --episodes 100 \
     --seed 0 --locomotion-policy ${P#*:} --out $E/nav-$S-${P%%:*} > $E/nav-$S-${P%%:*}.log 2>&1
