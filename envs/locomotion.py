@@ -434,7 +434,7 @@ class LocomotionEnv:
             qvel = push_base(qvel, key_push, self.config.push_max_speed, due)
         data = state.data.replace(ctrl=ctrl, qvel=qvel)
         return jax.lax.fori_loop(
-            0, self.n_substeps, lambda _, d: mjx.step(model, d), data
+            0, self.n_substeps, lambda _, d: mjx.step(model, d), data, unroll=unroll_physics()
         )
 
     def _base_quantities(self, qpos: jax.Array, qvel: jax.Array) -> _Base:
@@ -549,6 +549,14 @@ class LocomotionEnv:
 def partial_where(condition: jax.Array):
     """``lambda a, b: where(condition, a, b)`` for jax.tree.map."""
     return lambda a, b: jnp.where(condition, a, b)
+
+
+def unroll_physics() -> bool:
+    """Whether a control step's physics substeps are unrolled in the compiled step. On a GPU
+    that runs 12 % more physics steps/s (Go2, 8192 envs, H100: 1.34M against 1.20M; PPO end
+    to end 1.05M against 0.97M; docs/benchmarks.md) for about 1.7x the compile time; on a
+    CPU, where compiling is what the tests wait for, the loop stays."""
+    return jax.default_backend() == "gpu"
 
 
 def make_env(robot: str, config: EnvConfig | None = None) -> LocomotionEnv:
