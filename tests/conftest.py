@@ -18,6 +18,22 @@ if not os.environ.get("DISPLAY"):
 import pytest  # noqa: E402
 
 
+# The slowest modules, slowest first (their set-ups compile MJX and the L2MM). pyproject runs
+# the suite on two workers, one module per worker at a time (`-n 2 --dist loadfile`); starting
+# these first keeps one long module from running alone at the end.
+SLOW_MODULES = (
+    "test_pipeline.py", "test_pretrain.py", "test_finetune.py", "test_locomotion_train.py",
+    "test_eval_navigation.py", "test_navigation_env.py", "test_locomotion_env.py", "test_cli.py",
+    "test_ppo.py", "test_distributed.py", "test_onnx.py", "test_export.py",
+    "test_eval_locomotion.py", "test_mujoco_robot.py",
+)  # fmt: skip
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: i for i, name in enumerate(SLOW_MODULES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: file order kept within
+
+
 @pytest.fixture(scope="session")
 def language_run(tmp_path_factory) -> Path:
     """A language stage trained with the ``test`` preset (shared by the suite)."""
