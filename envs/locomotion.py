@@ -554,7 +554,7 @@ def partial_where(condition: jax.Array):
 def unroll_physics() -> bool:
     """Whether a control step's physics substeps are unrolled in the compiled step. On a GPU
     that runs 12 % more physics steps/s (Go2, 8192 envs, H100: 1.34M against 1.20M; PPO end
-    to end 1.05M against 0.97M; docs/benchmarks.md) for about 1.7x the compile time; on a
+    to end 1.05M against 0.97M; docs/benchmarks.md) for 1.7-2.3x the compile time; on a
     CPU, where compiling is what the tests wait for, the loop stays."""
     return jax.default_backend() == "gpu"
 
