@@ -85,12 +85,30 @@ __all__ = [
     "LocomotionEnv",
     "ObsLayout",
     "RewardConfig",
+    "Scheduled",
     "make_env",
     "obs_layout",
     "sample_command",
 ]
 
 GRAVITY_DIRECTION = np.array([0.0, 0.0, -1.0], np.float32)
+
+
+@struct.dataclass
+class Scheduled:
+    """The env's settings that a trainer may change during a run without compiling again
+    (``train.locomotion``'s refining): data in the state, not constants of the program.
+    ``reset`` takes the config's unless given others.
+
+    Attributes:
+        reward_scales: [len(TERMS)] each term's scale x control_dt, in TERMS order. A term
+            whose config scale is 0 is not computed, whatever its value here.
+        turn_in_place_prob, fast_command_prob: the command mix (EnvConfig's fields).
+    """
+
+    reward_scales: jax.Array
+    turn_in_place_prob: jax.Array
+    fast_command_prob: jax.Array
 
 
 @struct.dataclass
@@ -116,6 +134,8 @@ class EnvState:
         domain: this episode's randomised physics.
         metrics: ``reward/<term>`` (scaled, this step), ``env/fall``,
             ``env/nonfinite`` (0/1); every key exists from ``reset`` on.
+        scheduled: what a training schedule may change during a run (see
+            :class:`Scheduled`); an auto-reset keeps it.
     """
 
     data: mjx.Data
@@ -132,6 +152,7 @@ class EnvState:
     step_count: jax.Array
     domain: DomainParams
     metrics: dict[str, jax.Array]
+    scheduled: Scheduled
 
     @property
     def done(self) -> jax.Array:
@@ -289,9 +310,21 @@ class LocomotionEnv:
 
     # -- reset and step ------------------------------------------------------
 
-    def reset(self, key: jax.Array) -> EnvState:
-        """A new episode: home pose with noise, fresh physics factors and command."""
+    def scheduled_values(self, config: EnvConfig) -> Scheduled:
+        """``config``'s values of the scheduled settings (NumPy; the reward scales x dt)."""
+        scales = [np.float32(s * self.dt) for s in config.rewards.scales().values()]
+        return Scheduled(
+            reward_scales=np.asarray(scales, np.float32),
+            turn_in_place_prob=np.float32(config.turn_in_place_prob),
+            fast_command_prob=np.float32(config.fast_command_prob),
+        )
+
+    def reset(self, key: jax.Array, scheduled: Scheduled | None = None) -> EnvState:
+        """A new episode: home pose with noise, fresh physics factors and command.
+        ``scheduled`` (default: the config's) is kept in the state for its steps."""
         c = self.config
+        if scheduled is None:
+            scheduled = jax.tree.map(jnp.asarray, self.scheduled_values(c))
         key, key_domain, key_joints, key_vel, key_command, key_noise = jax.random.split(
             key, 6
         )
@@ -305,10 +338,7 @@ class LocomotionEnv:
         ctrl = jnp.asarray(self._home_ctrl)
         data = self._data0.replace(qpos=qpos, qvel=qvel, ctrl=ctrl)
         domain = self.sample_domain(key_domain)
-        command = sample_command(
-            key_command, self._command_low, self._command_high, c.zero_command_prob,
-            c.turn_in_place_prob, c.fast_command_prob,
-        )
+        command = self._sample_command(key_command, scheduled)
         last_action = jnp.zeros(self.action_size, jnp.float32)
         contact = jnp.asarray(self._home_contact)
         base = self._base_quantities(qpos, qvel)
@@ -329,6 +359,7 @@ class LocomotionEnv:
             step_count=jnp.zeros((), jnp.int32),
             domain=domain,
             metrics={name: zero for name in METRIC_NAMES},
+            scheduled=scheduled,
         )
 
     def step(self, state: EnvState, action: jax.Array) -> EnvState:
@@ -357,16 +388,7 @@ class LocomotionEnv:
 
         resample = step_count % self.resample_steps == 0
         command = jnp.where(
-            resample,
-            sample_command(
-                key_command,
-                self._command_low,
-                self._command_high,
-                self.config.zero_command_prob,
-                self.config.turn_in_place_prob,
-                self.config.fast_command_prob,
-            ),
-            state.command,
+            resample, self._sample_command(key_command, state.scheduled), state.command
         )
         obs = self._observe(
             base, command, action, state.domain, feet.contact, key_noise
@@ -404,7 +426,7 @@ class LocomotionEnv:
         """
         stepped = self.step(state, action)
         key, key_reset = jax.random.split(stepped.key)
-        fresh = self.reset(key_reset)
+        fresh = self.reset(key_reset, state.scheduled)
         merged = jax.tree.map(
             partial_where(stepped.done), fresh, stepped.replace(key=key)
         )
@@ -417,6 +439,12 @@ class LocomotionEnv:
         )
 
     # -- pieces of a step ----------------------------------------------------
+
+    def _sample_command(self, key: jax.Array, scheduled: Scheduled) -> jax.Array:
+        return sample_command(
+            key, self._command_low, self._command_high, self.config.zero_command_prob,
+            scheduled.turn_in_place_prob, scheduled.fast_command_prob,
+        )  # fmt: skip
 
     def _simulate(
         self,
@@ -531,11 +559,11 @@ class LocomotionEnv:
             ),
             "termination": lambda: rw._cost_termination(terminated),
         }
-        scales = r.scales()
+        scales, scheduled = r.scales(), state.scheduled.reward_scales
         zero = jnp.zeros((), jnp.float32)
         return {
-            name: terms[name]() * (scales[name] * self.dt) if scales[name] else zero
-            for name in rw.TERMS
+            name: terms[name]() * scheduled[i] if scales[name] else zero
+            for i, name in enumerate(rw.TERMS)
         }
 
     def _total_reward(self, terms: dict[str, jax.Array]) -> jax.Array:

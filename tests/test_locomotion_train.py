@@ -9,9 +9,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from lovon_jax.envs.locomotion import make_env
+from lovon_jax.envs.locomotion_config import TERMS
 from lovon_jax.train.locomotion import (
     find_locomotion_dir,
     load_locomotion_config,
+    refine_schedule,
+    refine_start,
     train_locomotion,
 )
 from lovon_jax.train.presets import locomotion_preset
@@ -25,11 +29,20 @@ from lovon_jax.runtime.locomotion_policy import (
 )
 
 
+# The test preset with its second half refined: the resume below starts at the refining.
+REFINED = ["refine.share=0.5", "refine.termination=-100", "refine.entropy_cost=0.003",
+           "refine.learning_rate=1e-4", "refine.turn_in_place_prob=1.0"]  # fmt: skip
+
+
+def refined_test_config():
+    return apply_overrides(locomotion_preset("test", "go2"), REFINED)
+
+
 @pytest.fixture(scope="module")
 def cut_and_resumed(tmp_path_factory) -> tuple[Path, dict, dict]:
-    """The test preset (2 calls) stopped after its first call, then resumed."""
+    """The test preset (2 calls, the second refined) stopped after its first call, then resumed."""
     out = tmp_path_factory.mktemp("locomotion") / "run"
-    config = locomotion_preset("test", "go2")
+    config = refined_test_config()
     first = train_locomotion(config, "go2", out, progress=False, max_seconds=0.0)
     second = train_locomotion(config, "go2", out, progress=False)
     return out, first, second
@@ -45,6 +58,32 @@ def test_cut_run_resumes_to_the_full_schedule(cut_and_resumed) -> None:
     assert all(np.isfinite(r["loss/total_loss"]) for r in records)
     for name in ("config.json", "summary.json", "checkpoints", "tb", "policy"):
         assert (out / name).exists(), name
+    # the resumed call is the refining one: its entropy cost (and the rest) switched
+    assert [r["loss/entropy_cost"] for r in records] == pytest.approx([config.entropy_cost, 0.003])
+
+
+def test_refining_switches_the_envs_at_its_first_iteration() -> None:
+    """The schedule leaves the envs as reset made them before the refining and gives them
+    the refined reward scales and command mix from its first iteration on."""
+    config = refined_test_config()
+    env = make_env("go2", config.env)
+    assert refine_start(config) == 1 and config.ppo.num_iterations == 2
+    state = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), 3))
+    schedule = jax.jit(refine_schedule(env, config))
+    before, after = schedule(state, jnp.int32(0)).scheduled, schedule(state, jnp.int32(1)).scheduled
+    termination = TERMS.index("termination")
+    np.testing.assert_allclose(before.reward_scales, state.scheduled.reward_scales)
+    np.testing.assert_allclose(before.reward_scales[:, termination], config.env.rewards.termination * env.dt)
+    np.testing.assert_allclose(after.reward_scales[:, termination], -100.0 * env.dt, rtol=1e-6)
+    others = [i for i in range(len(TERMS)) if i != termination]
+    np.testing.assert_array_equal(after.reward_scales[:, others], before.reward_scales[:, others])
+    assert after.turn_in_place_prob.tolist() == [1.0] * 3
+    assert after.fast_command_prob.tolist() == before.fast_command_prob.tolist()
+    off = apply_overrides(config, ["env.rewards.termination=0"])
+    with pytest.raises(ConfigError, match="'termination'.* are off in this run"):
+        refine_schedule(make_env("go2", off.env), off)
+    with pytest.raises(ConfigError, match="refine.share"):
+        apply_overrides(config, ["refine.share=1.0"])
 
 
 def test_saved_policy_acts_like_the_trained_network(cut_and_resumed) -> None:
@@ -57,7 +96,7 @@ def test_saved_policy_acts_like_the_trained_network(cut_and_resumed) -> None:
     np.testing.assert_allclose(numpy_action, np.asarray(jax_action), atol=1e-5)
     assert np.all(np.abs(numpy_action) <= 1.0)
     robot, config = load_locomotion_config(out)
-    assert robot == "go2" and config == locomotion_preset("test", "go2")
+    assert robot == "go2" and config == refined_test_config()
     assert find_locomotion_dir(out) == out
 
 

@@ -174,6 +174,20 @@ def test_learning_rate_warmup_starts_the_steps_at_zero() -> None:
     assert float(-updates["w"]) == pytest.approx(0.1, rel=1e-4)
 
 
+def test_a_late_learning_rate_takes_over_at_its_iteration() -> None:
+    """Late(1, 0.02): iteration 0's 2 x 2 Adam steps at the rate 0.1, then 0.02."""
+    config = ppo.PPOConfig(num_envs=4, num_minibatches=2, num_updates_per_batch=2, learning_rate=0.1,
+                           max_grad_norm=1e9)  # fmt: skip
+    optimizer = ppo.make_optimizer(config, ppo.Late(1, 0.02))
+    params = {"w": jnp.zeros(())}
+    state = optimizer.init(params)
+    moves = []
+    for _ in range(6):
+        updates, state = optimizer.update({"w": jnp.ones(())}, state)
+        moves.append(float(-updates["w"]))
+    np.testing.assert_allclose(moves, [0.1] * 4 + [0.02] * 2, rtol=1e-4)
+
+
 TWO_DEVICE_SCRIPT = """
 import json, sys, jax, numpy as np
 sys.path.insert(0, sys.argv[1])

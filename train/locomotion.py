@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 from brax.training.types import UInt64
 from lovon_jax.envs.locomotion import LocomotionEnv, make_env
+from lovon_jax.envs.locomotion_config import TERMS
 
 from lovon_jax import config as config_lib
 from lovon_jax import robots
@@ -38,8 +39,50 @@ from .presets import LocomotionConfig
 from .pretrain import _printer, make_mesh
 
 
-def env_functions(env: LocomotionEnv) -> ppo.EnvFunctions:
-    return ppo.EnvFunctions(reset=jax.vmap(env.reset), step=jax.vmap(env.autoreset_step))
+def env_functions(env: LocomotionEnv, config: LocomotionConfig | None = None) -> ppo.EnvFunctions:
+    """The batched env; with ``config.refine`` on, its schedule switches the envs to the
+    refined settings at the refining's first iteration."""
+    schedule = None
+    if config is not None and config.refine.share > 0.0:
+        schedule = refine_schedule(env, config)
+    return ppo.EnvFunctions(reset=jax.vmap(env.reset), step=jax.vmap(env.autoreset_step),
+                            schedule=schedule)  # fmt: skip
+
+
+def refine_start(config: LocomotionConfig) -> int:
+    """The first refined iteration of the run."""
+    return config.ppo.num_iterations - config.ppo.iterations_in(config.refine.share)
+
+
+def refine_schedule(env: LocomotionEnv, config: LocomotionConfig):
+    """``schedule(env_state [B], iteration)``: the envs' scheduled settings, the run's
+    before ``refine_start`` and the refined ones from it on (a run resumed past it starts
+    fresh envs, and its first iteration switches them)."""
+    before = env.scheduled_values(config.env)
+    after = env.scheduled_values(config.refine.env_config(config.env))
+    switched_on = [name for name, b, a in zip(TERMS, before.reward_scales, after.reward_scales) if b == 0 and a]
+    if switched_on:
+        raise ConfigError(f"refine: the reward terms {switched_on} are off in this run (scale 0) and "
+                          "are not computed; give them a scale in env.rewards to refine them")  # fmt: skip
+    start = refine_start(config)
+
+    def schedule(env_state, iteration):
+        # Before the start the envs keep what reset gave them (the run's settings); a
+        # where on the current arrays keeps their sharding.
+        refined = jax.tree.map(lambda old, new: jnp.where(iteration >= start, new, old),
+                               env_state.scheduled, after)  # fmt: skip
+        return env_state.replace(scheduled=refined)
+
+    return schedule
+
+
+def late_ppo_values(config: LocomotionConfig) -> tuple[ppo.Late | None, ppo.Late | None]:
+    """(learning rate, entropy cost) of the refining, as ``ppo.Late`` (None: unchanged)."""
+    refine = config.refine
+    if refine.share <= 0.0:
+        return None, None
+    start = refine_start(config)
+    return tuple(None if v is None else ppo.Late(start, v) for v in (refine.learning_rate, refine.entropy_cost))
 
 
 def export_policy(out: Path, env: LocomotionEnv, params: ppo.PolicyParams) -> Path:
@@ -146,9 +189,10 @@ def train_locomotion(
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)
     env = make_env(robot, config.env)
-    env_fns = env_functions(env)
+    env_fns = env_functions(env, config)
+    late_rate, late_entropy = late_ppo_values(config)
     networks = ppo.make_networks(config.ppo, env.observation_size, env.action_size)
-    optimizer = ppo.make_optimizer(config.ppo)
+    optimizer = ppo.make_optimizer(config.ppo, late_rate)
     state = ppo.init_training_state(config.ppo, networks, env.observation_size, optimizer)
     if config.init_from:  # read by process 0; run_calls starts every process from its state
         def init_from():
@@ -159,7 +203,10 @@ def train_locomotion(
         state = distributed.run_on_primary(init_from) or state
     log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
         f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
-    loss = ppo.ppo_loss(networks, config.ppo, config.ppo.iterations_in(config.critic_warmup))
+    if config.refine.share > 0.0:
+        log(f"refining from iteration {refine_start(config)} of {config.ppo.num_iterations}")
+    warmup = config.ppo.iterations_in(config.critic_warmup)
+    loss = ppo.ppo_loss(networks, config.ppo, warmup, late_entropy)
     state, run = ppo_loop.run_calls(out, state, env_fns, networks, optimizer, config.ppo, mesh,
                                     log=log, loss=loss, max_seconds=max_seconds)  # fmt: skip
     summary = {"stage": "locomotion", "robot": robot, **run}

@@ -142,10 +142,24 @@ class PPOConfig:
 
 class EnvFunctions(NamedTuple):
     """A batched env: ``reset(keys [B]) -> state``, ``step(state, action [B, A]) -> state``
-    (auto-resetting, with ``final_obs``). Both act on the whole batch."""
+    (auto-resetting, with ``final_obs``). Both act on the whole batch. ``schedule(state,
+    iteration) -> state``, if given, sets the envs' scheduled settings before each PPO
+    iteration's rollout (e.g. ``train.locomotion``'s refining)."""
 
     reset: Callable[[jax.Array], Any]
     step: Callable[[Any, jax.Array], Any]
+    schedule: Callable[[Any, jax.Array], Any] | None = None
+
+
+class Late(NamedTuple):
+    """A value that changes once, inside the compiled program: ``value`` from PPO
+    iteration ``iteration`` on (the run's refining end)."""
+
+    iteration: int
+    value: float
+
+    def at(self, iteration: jax.Array, before) -> jax.Array:
+        return jnp.where(iteration >= self.iteration, self.value, before)
 
 
 @struct.dataclass
@@ -185,11 +199,16 @@ class Transition(NamedTuple):
     extras: dict
 
 
-def make_optimizer(config: PPOConfig) -> optax.GradientTransformation:
+def make_optimizer(config: PPOConfig, late_rate: Late | None = None) -> optax.GradientTransformation:
+    """Adam with gradient clipping; ``late_rate``: its learning rate from that iteration on."""
     rate = config.learning_rate
     warmup = round(config.learning_rate_warmup * config.sgd_steps)
     if warmup > 0:  # the step count lives in the optimiser state: a resumed run goes on where it was
         rate = optax.linear_schedule(0.0, config.learning_rate, warmup)
+    if late_rate is not None:
+        sgd_steps = config.num_minibatches * config.num_updates_per_batch  # per iteration
+        before = rate if callable(rate) else (lambda count, r=rate: r)
+        rate = lambda count: late_rate.at(count // sgd_steps, before(count))  # noqa: E731
     return optax.chain(optax.clip_by_global_norm(config.max_grad_norm), optax.adam(rate))
 
 
@@ -298,18 +317,22 @@ def policy_terms_on(iteration: jax.Array, warmup_iterations: int) -> jax.Array:
     return jnp.where(iteration >= warmup_iterations, 1.0, 0.0)
 
 
-def ppo_loss(networks, config: PPOConfig, warmup_iterations: int = 0):
+def ppo_loss(networks, config: PPOConfig, warmup_iterations: int = 0, late_entropy: Late | None = None):
     """Brax's clipped PPO loss with GAE, as ``loss(params, minibatch, key, iteration)``;
-    the policy and entropy terms are off for the first ``warmup_iterations``."""
+    the policy and entropy terms are off for the first ``warmup_iterations``;
+    ``late_entropy``: the entropy cost from that iteration on (logged as ``entropy_cost``)."""
 
     def loss(params: PolicyParams, minibatch: Transition, key: jax.Array, iteration: jax.Array):
+        entropy_cost = config.entropy_cost
+        if late_entropy is not None:
+            entropy_cost = late_entropy.at(iteration, entropy_cost)
         total, metrics = ppo_losses.compute_ppo_loss(
             params=params,
             normalizer_params=params.normalizer,
             data=minibatch,
             rng=key,
             ppo_network=networks,
-            entropy_cost=config.entropy_cost,
+            entropy_cost=entropy_cost,
             discounting=config.discounting,
             reward_scaling=config.reward_scaling,
             gae_lambda=config.gae_lambda,
@@ -319,6 +342,8 @@ def ppo_loss(networks, config: PPOConfig, warmup_iterations: int = 0):
             on = policy_terms_on(iteration, warmup_iterations)
             total = on * (total - metrics["v_loss"]) + metrics["v_loss"]
             metrics = {**metrics, "total_loss": total, "policy_terms_on": on}
+        if late_entropy is not None:
+            metrics = {**metrics, "entropy_cost": entropy_cost}
         return total, metrics
 
     return loss
@@ -364,6 +389,8 @@ def make_train_call(env: EnvFunctions, networks, optimizer, config: PPOConfig, m
     def iteration(carry, _):
         state, env_state, tracker = carry
         key, key_rollout, key_sgd = jax.random.split(state.key, 3)
+        if env.schedule is not None:
+            env_state = env.schedule(env_state, state.iteration)
         env_state, tracker, data, rollout_metrics = _rollout(
             env, networks, state.params, env_state, tracker, key_rollout, config.unroll_length
         )

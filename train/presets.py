@@ -162,6 +162,41 @@ def with_size(config: LanguageConfig, size: str | None) -> LanguageConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class RefineConfig:
+    """The end of a locomotion run, refined in the same command and compiled program: from
+    its first iteration on, these settings replace the run's (None: unchanged). What a second,
+    refining run from the first one's checkpoint did before (``init_from``), without its second
+    compile (about 70 s on an H100) or its fresh optimiser.
+
+    Attributes:
+        share: the share of the run's iterations, at its end, that is refined (0: none).
+        termination, tracking_lin_vel, tracking_ang_vel: reward scales (``env.rewards``'s).
+        turn_in_place_prob, fast_command_prob: the command mix (``env``'s).
+        learning_rate, entropy_cost: PPO's (``ppo``'s).
+    """
+
+    share: float = 0.0
+    termination: float | None = None
+    tracking_lin_vel: float | None = None
+    tracking_ang_vel: float | None = None
+    turn_in_place_prob: float | None = None
+    fast_command_prob: float | None = None
+    learning_rate: float | None = None
+    entropy_cost: float | None = None
+
+    def __post_init__(self):
+        if not 0.0 <= self.share < 1.0:
+            raise ConfigError(f"refine.share is a share of the run's iterations in [0, 1), got {self.share}")
+
+    def env_config(self, env: EnvConfig) -> EnvConfig:
+        """``env`` with the refined settings."""
+        rewards = {k: getattr(self, k) for k in ("termination", "tracking_lin_vel", "tracking_ang_vel")}
+        mix = {k: getattr(self, k) for k in ("turn_in_place_prob", "fast_command_prob")}
+        rewards = dataclasses.replace(env.rewards, **{k: v for k, v in rewards.items() if v is not None})
+        return dataclasses.replace(env, rewards=rewards, **{k: v for k, v in mix.items() if v is not None})
+
+
+@dataclasses.dataclass(frozen=True)
 class LocomotionConfig:
     """The locomotion stage: PPO on the MJX velocity-tracking env of one robot.
 
@@ -175,12 +210,14 @@ class LocomotionConfig:
             a ``critic_warmup``); None starts from scratch.
         critic_warmup: share of the run's iterations, at its start, in which PPO's
             policy and entropy terms are off and only the value function trains.
+        refine: the run's refining end (off unless ``refine.share`` > 0).
     """
 
     env: EnvConfig = EnvConfig()
     ppo: PPOConfig = PPOConfig()
     init_from: str | None = None
     critic_warmup: float = 0.0
+    refine: RefineConfig = RefineConfig()
 
     def __post_init__(self):
         if not 0.0 <= self.critic_warmup < 1.0:
