@@ -15,4 +15,5 @@ lovon train locomotion --preset gpu --robot go2 --out /tmp/runs/go2 --max-minute
   --set refine.turn_in_place_prob=0.3 --set refine.fast_command_prob=0.3 \
   --set refine.learning_rate=1e-4 --set refine.entropy_cost=0.003 2>&1 | tee "$OUT/train_go2.log"
 echo "the command: $(( $(date +%s) - t0 )) s" | tee "$OUT/time.txt"
-tar czf "$OUT/go2.tgz" --exclude=tb -C /tmp/runs go2
+tar czf "$OUT/go2.tgz" --exclude=tb --exclude=checkpoints -C /tmp/runs go2
+tar czf "$OUT/go2-checkpoints.tgz" -C /tmp/runs go2/checkpoints  # resumable if cut (if under 16 MiB)
