@@ -203,6 +203,26 @@ def test_falls_terminate_and_autoreset_keeps_the_final_obs(go2):
     np.testing.assert_array_equal(nxt.final_obs["policy"][0], nxt.obs["policy"][0])
 
 
+def test_scheduled_settings_drive_the_step_and_outlive_the_autoreset(go2):
+    """A trainer's schedule changes the state's settings, not the program: a dearer fall
+    costs what the state says, and the episodes that start after it keep its settings
+    (here turns on the spot only)."""
+    env, state = go2.env, _standing(go2, go2.state)
+    dt, scales = env.dt, env.config.rewards.scales()
+    np.testing.assert_allclose(state.scheduled.reward_scales[0], [v * dt for v in scales.values()], rtol=1e-6)
+    qpos = state.data.qpos.at[:, 2].set(0.4 * env.spec.standing_height)  # every env falls
+    termination = rw.TERMS.index("termination")
+    scheduled = state.scheduled.replace(
+        reward_scales=state.scheduled.reward_scales.at[:, termination].set(-100.0 * dt),
+        turn_in_place_prob=jnp.ones(BATCH),
+    )
+    nxt = go2.step(state.replace(data=state.data.replace(qpos=qpos), scheduled=scheduled), go2.zeros)
+    assert nxt.terminated.all()
+    np.testing.assert_allclose(nxt.metrics["reward/termination"], -100.0 * dt, rtol=1e-6)
+    np.testing.assert_array_equal(nxt.scheduled.reward_scales, scheduled.reward_scales)
+    assert not np.asarray(nxt.command[:, :2]).any()  # the new episodes' commands: turns
+
+
 def test_nonfinite_state_ends_the_episode_with_finite_outputs(go2):
     state = go2.state
     qvel = state.data.qvel.at[0, 0].set(jnp.nan)

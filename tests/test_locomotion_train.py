@@ -140,7 +140,10 @@ def test_presets_fit_the_devices() -> None:
     for name in ("test", "cpu", "gpu", "paper"):
         for robot in ("go2", "b2", "h1_2"):
             locomotion_preset(name, robot).ppo.check(jax.device_count())
-    assert locomotion_preset("gpu", "h1_2").ppo.num_timesteps > locomotion_preset("gpu", "go2").ppo.num_timesteps
+    assert locomotion_preset("gpu", "h1_2").ppo.num_timesteps > locomotion_preset("gpu", "b2").ppo.num_timesteps
+    go2 = locomotion_preset("gpu", "go2")  # the one-command recipe: its end refined
+    assert refine_start(go2) * go2.ppo.steps_per_iteration == pytest.approx(374e6, rel=0.01)
+    assert go2.refine.env_config(go2.env).rewards.termination == -100.0
 
 
 def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tmp_path: Path) -> None:

@@ -12,7 +12,7 @@ from lovon_jax.envs.locomotion_config import EnvConfig
 from lovon_jax.envs.navigation import NavConfig
 from lovon_jax.envs.scenes import SceneConfig
 
-from lovon_jax.config import ConfigError
+from lovon_jax.config import ConfigError, apply_overrides
 from lovon_jax.dataset import GeneratorOptions
 from lovon_jax.models import SIZES, TransformerConfig
 
@@ -238,8 +238,20 @@ LOCOMOTION_PRESETS: dict[str, LocomotionConfig] = {
     "gpu": LocomotionConfig(ppo=_GPU_PPO),
     "paper": LocomotionConfig(ppo=dataclasses.replace(_GPU_PPO, num_timesteps=400_000_000)),
 }
-# A biped needs longer to learn to balance than a quadruped.
-_ROBOT_TIMESTEPS = {("gpu", "h1_2"): 250_000_000}
+# Per robot, on top of a preset. A biped needs longer to learn to balance than a quadruped.
+# The Go2's is the one-command recipe of 2026-12-23 (docs/runs/2026-12-23-gpu-refine-one-run/,
+# run v1): 445.6M steps in 9.2 minutes on an H100, compile included, the last 16 % refined
+# (the dear fall and the command mix that earlier refining runs had needed a second command for).
+_ROBOT_OVERRIDES = {
+    ("gpu", "h1_2"): ("ppo.num_timesteps=250000000",),
+    ("gpu", "go2"): (
+        "env.push_max_speed=0.75", "env.rewards.termination=-10", "env.rewards.tracking_lin_vel=1.5",
+        "ppo.entropy_cost=0.005", "ppo.num_minibatches=8", "ppo.num_updates_per_batch=2",
+        "ppo.num_timesteps=445000000", "refine.share=0.16", "refine.termination=-100",
+        "refine.tracking_ang_vel=1.5", "refine.turn_in_place_prob=0.3", "refine.fast_command_prob=0.3",
+        "refine.learning_rate=1e-4", "refine.entropy_cost=0.003",
+    ),
+}  # fmt: skip
 # The air time a step must exceed to earn the air-time reward, by the robot's natural swing
 # time (about sqrt(leg length)): at legged_gym's 0.5 s every touchdown of a Go2's 0.2-0.25 s
 # trot swing costs, about 2 per second against the 0.2 per second that turning on the spot at
@@ -250,10 +262,7 @@ _ROBOT_AIR_TIME_S = {"go2": 0.2, "b2": 0.25, "h1_2": 0.5}
 def locomotion_preset(name: str, robot: str) -> LocomotionConfig:
     if name not in LOCOMOTION_PRESETS:
         raise ConfigError(f"unknown preset {name!r}: choose one of {', '.join(PRESET_NAMES)}")
-    config = LOCOMOTION_PRESETS[name]
-    steps = _ROBOT_TIMESTEPS.get((name, robot))
-    if steps:
-        config = dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, num_timesteps=steps))
+    config = apply_overrides(LOCOMOTION_PRESETS[name], _ROBOT_OVERRIDES.get((name, robot), ()))
     if robot in _ROBOT_AIR_TIME_S:
         rewards = dataclasses.replace(
             config.env.rewards, feet_air_time_threshold=_ROBOT_AIR_TIME_S[robot]

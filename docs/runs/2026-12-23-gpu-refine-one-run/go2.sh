@@ -10,8 +10,8 @@ t0=$(date +%s)
 lovon train locomotion --preset gpu --robot go2 --out /tmp/runs/go2 --max-minutes "${MAX_MIN:-9.2}" \
   --set env.push_max_speed=0.75 --set env.rewards.termination=-10 --set env.rewards.tracking_lin_vel=1.5 \
   --set ppo.entropy_cost=0.005 --set ppo.num_minibatches=8 --set ppo.num_updates_per_batch=2 \
-  --set ppo.num_timesteps=480000000 \
-  --set refine.share=0.22 --set refine.termination=-100 --set refine.tracking_ang_vel=1.5 \
+  --set ppo.num_timesteps=${STEPS:-480000000} \
+  --set refine.share=${SHARE:-0.22} --set refine.termination=-100 --set refine.tracking_ang_vel=1.5 \
   --set refine.turn_in_place_prob=0.3 --set refine.fast_command_prob=0.3 \
   --set refine.learning_rate=1e-4 --set refine.entropy_cost=0.003 2>&1 | tee "$OUT/train_go2.log"
 echo "the command: $(( $(date +%s) - t0 )) s" | tee "$OUT/time.txt"
