@@ -6,7 +6,8 @@
 #   ROBOT=go2 PHASE1_MIN=5.6 PHASE2_MIN=3.1 SET1="--set env.rewards.termination=-10" \
 #     SET2="--set env.rewards.termination=-100" bash benchmarks/gpu_locomotion_two_phase.sh
 # INIT=DIR (a run, or a policy directory such as robots/go2/policy; add --set critic_warmup=…
-# to SET2 for the latter) skips phase 1 and starts phase 2 from DIR.
+# to SET2 for the latter) skips phase 1 and starts phase 2 from DIR. From scratch, `refine.*`
+# does both phases in one run and one compile instead (docs/locomotion.md; the Go2's gpu preset).
 set -euo pipefail
 export PYTHONUNBUFFERED=1
 OUT=${OUT:-/tmp/out}
