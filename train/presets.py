@@ -240,7 +240,8 @@ LOCOMOTION_PRESETS: dict[str, LocomotionConfig] = {
 }
 # Per robot, on top of a preset. A biped needs longer to learn to balance than a quadruped.
 # The Go2's is the one-command recipe of 2026-12-23 (docs/runs/2026-12-23-gpu-refine-one-run/,
-# run v1): 445.6M steps in 9.2 minutes on an H100, compile included, the last 16 % refined
+# run v1): 445.6M steps in 9.2 minutes of training on an H100 (compile included; the whole
+# command 9.8), the last 16 % refined
 # (the dear fall and the command mix that earlier refining runs had needed a second command for).
 _ROBOT_OVERRIDES = {
     ("gpu", "h1_2"): ("ppo.num_timesteps=250000000",),
