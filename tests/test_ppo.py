@@ -154,6 +154,17 @@ def test_config_sizes_are_checked() -> None:
         ppo.PPOConfig(learning_rate_warmup=1.5).check(1)
 
 
+def _adam_moves(optimizer, steps: int) -> list[float]:
+    """How far ``optimizer`` moves a scalar parameter in each of ``steps`` updates with
+    gradient 1 (Adam's step is its learning rate then)."""
+    state = optimizer.init({"w": jnp.zeros(())})
+    moves = []
+    for _ in range(steps):
+        updates, state = optimizer.update({"w": jnp.ones(())}, state)
+        moves.append(float(-updates["w"]))
+    return moves
+
+
 def test_learning_rate_warmup_starts_the_steps_at_zero() -> None:
     """With warm-up the first Adam step is 0 and the rate reaches its value after the
     given share of the run's SGD steps (here 2 calls x 1 x 2 x 2 = 8 steps, half: 4)."""
@@ -162,16 +173,10 @@ def test_learning_rate_warmup_starts_the_steps_at_zero() -> None:
                            learning_rate_warmup=0.5, max_grad_norm=1e9)  # fmt: skip
     assert config.sgd_steps == 8
     optimizer = ppo.make_optimizer(config)
-    params = {"w": jnp.zeros(())}
-    state = optimizer.init(params)
-    moves = []
-    for _ in range(6):
-        updates, state = optimizer.update({"w": jnp.ones(())}, state)
-        moves.append(float(-updates["w"]))
+    moves = _adam_moves(optimizer, 6)
     np.testing.assert_allclose(moves, [0.0, 0.025, 0.05, 0.075, 0.1, 0.1], rtol=1e-4)
     plain = ppo.make_optimizer(ppo.PPOConfig(learning_rate=0.1, max_grad_norm=1e9))
-    updates, _ = plain.update({"w": jnp.ones(())}, plain.init(params))
-    assert float(-updates["w"]) == pytest.approx(0.1, rel=1e-4)
+    assert _adam_moves(plain, 1)[0] == pytest.approx(0.1, rel=1e-4)
 
 
 def test_a_late_learning_rate_takes_over_at_its_iteration() -> None:
@@ -179,12 +184,7 @@ def test_a_late_learning_rate_takes_over_at_its_iteration() -> None:
     config = ppo.PPOConfig(num_envs=4, num_minibatches=2, num_updates_per_batch=2, learning_rate=0.1,
                            max_grad_norm=1e9)  # fmt: skip
     optimizer = ppo.make_optimizer(config, ppo.Late(1, 0.02))
-    params = {"w": jnp.zeros(())}
-    state = optimizer.init(params)
-    moves = []
-    for _ in range(6):
-        updates, state = optimizer.update({"w": jnp.ones(())}, state)
-        moves.append(float(-updates["w"]))
+    moves = _adam_moves(optimizer, 6)
     np.testing.assert_allclose(moves, [0.1] * 4 + [0.02] * 2, rtol=1e-4)
 
 
