@@ -407,6 +407,7 @@ def tracking_metrics(
             ],
             axis=-1,
         ),
+        "lin_error": _masked_mean(lin_error, tracked, 0),  # [N] m/s, NaN if none tracked
         "fell": fell,
         "fall_s": np.where(fell, (np.argmax(fall_step, axis=0) + 1) * dt, np.nan),
         "distance_m": distance,

@@ -151,6 +151,7 @@ def test_tracking_metrics_by_hand() -> None:
     assert m["energy_per_m_J"] == pytest.approx(6 * 5.0 / 1.8)
     assert m["cost_of_transport"] == pytest.approx(m["energy_per_m_J"] / (9.81 * 10.0))
     assert m["per_episode"]["achieved"][0].tolist() == pytest.approx([0.8, 0.0, 0.4])
+    assert m["per_episode"]["lin_error"].tolist() == pytest.approx([0.2, 0.3])
     assert m["per_episode"]["fell"].tolist() == [False, True]
     assert np.isnan(m["per_episode"]["fall_s"][0]) and m["per_episode"]["fall_s"][1] == 1.5
     assert ev.fall_records(m["per_episode"]) == [{"episode": 1, "command": [0.0, 0.0, 0.0], "at_s": 1.5,

@@ -12,6 +12,8 @@ from lovon_jax.eval import locomotion as ev
 from lovon_jax.envs.locomotion import make_env
 from lovon_jax.runtime.locomotion_policy import load_policy
 
+from lovon_jax import robots
+
 RUN = Path("/tmp/go2-onerun-p0.5")  # v1's policy and its eval config (pushes <= 0.5 m/s)
 SHIPPED = Path("/tmp/go2-shipped-p0.5")  # the shipped policy under the same config
 if not SHIPPED.exists():
@@ -36,18 +38,14 @@ for name, run in (("v1", RUN), ("shipped", SHIPPED)):
     source = ev.find_policy(run)
     env = make_env(source.robot, ev.eval_env_config(source.env, config))
     trajectory = ev.run_episodes(env, load_policy(source.policy_dir), config)
-    alive, _ = ev.episode_masks(trajectory["terminated"])
-    tracked = alive.copy()
-    tracked[: round(config.settle_s / env.dt)] = False
-    error = np.linalg.norm(trajectory["lin_vel_xy"] - trajectory["command"][..., :2], axis=-1)
-    steps = tracked.sum(0)
-    per_episode = (error * tracked).sum(0) / np.maximum(steps, 1)  # [N]
-    command = trajectory["command"][0]
-    rows[name] = {g: (per_episode[f(command) & (steps > 0)], steps[f(command)]) for g, f in GROUPS.items()}
+    mass = float(robots.load_model(source.robot).body_mass.sum())
+    episodes = ev.tracking_metrics(trajectory, env.dt, round(config.settle_s / env.dt), mass)["per_episode"]
+    error, command = episodes["lin_error"], episodes["command"]
+    rows[name] = {g: error[f(command) & np.isfinite(error)] for g, f in GROUPS.items()}
 
 print(f"seed {config.seed}: mean linear error (m/s) per episode group, v1 / shipped")
 print("| commands | episodes | v1 | shipped |")
 print("| --- | ---: | ---: | ---: |")
 for g in GROUPS:
-    a, b = rows["v1"][g][0], rows["shipped"][g][0]
+    a, b = rows["v1"][g], rows["shipped"][g]
     print(f"| {g} | {len(a)} | {a.mean():.3f} | {b.mean():.3f} |")
