@@ -43,7 +43,7 @@ def env_functions(env: LocomotionEnv, config: LocomotionConfig | None = None) ->
     """The batched env; with ``config.refine`` on, its schedule switches the envs to the
     refined settings at the refining's first iteration."""
     schedule = None
-    if config is not None and config.refine.share > 0.0:
+    if config is not None and config.refine.on:
         schedule = refine_schedule(env, config)
     return ppo.EnvFunctions(reset=jax.vmap(env.reset), step=jax.vmap(env.autoreset_step),
                             schedule=schedule)  # fmt: skip
@@ -79,7 +79,7 @@ def refine_schedule(env: LocomotionEnv, config: LocomotionConfig):
 def late_ppo_values(config: LocomotionConfig) -> tuple[ppo.Late | None, ppo.Late | None]:
     """(learning rate, entropy cost) of the refining, as ``ppo.Late`` (None: unchanged)."""
     refine = config.refine
-    if refine.share <= 0.0:
+    if not refine.on:
         return None, None
     start = refine_start(config)
     return tuple(None if v is None else ppo.Late(start, v) for v in (refine.learning_rate, refine.entropy_cost))
@@ -203,7 +203,7 @@ def train_locomotion(
         state = distributed.run_on_primary(init_from) or state
     log(f"{robot}: {config.ppo.num_envs} envs on {mesh.devices.size} {jax.default_backend()} "
         f"device(s), {config.ppo.num_calls} calls of {config.ppo.steps_per_call:,} env steps")  # fmt: skip
-    if config.refine.share > 0.0:
+    if config.refine.on:
         log(f"refining from iteration {refine_start(config)} of {config.ppo.num_iterations}")
     warmup = config.ppo.iterations_in(config.critic_warmup)
     loss = ppo.ppo_loss(networks, config.ppo, warmup, late_entropy)

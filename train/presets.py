@@ -188,6 +188,10 @@ class RefineConfig:
         if not 0.0 <= self.share < 1.0:
             raise ConfigError(f"refine.share is a share of the run's iterations in [0, 1), got {self.share}")
 
+    @property
+    def on(self) -> bool:
+        return self.share > 0.0
+
     def env_config(self, env: EnvConfig) -> EnvConfig:
         """``env`` with the refined settings."""
         rewards = {k: getattr(self, k) for k in ("termination", "tracking_lin_vel", "tracking_ang_vel")}
