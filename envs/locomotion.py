@@ -203,14 +203,41 @@ def sample_command(
     # Its own stream: with fast_prob = 0 the commands are those drawn before it existed.
     key_fast, key_share = jax.random.split(jax.random.fold_in(key, FAST_STREAM))
     value = jax.random.uniform(key_value, (3,), minval=low, maxval=high)
-    limit = jnp.where(value[:2] >= 0.0, high[:2], -low[:2])
-    share = jnp.max(jnp.abs(value[:2]) / jnp.maximum(limit, 1e-6))
+    share = planar_share(value, low, high)
     target = jax.random.uniform(key_share, (), minval=FAST_SHARE, maxval=1.0)
     fast = jax.random.bernoulli(key_fast, fast_prob) & (share > 1e-3)
     value = jnp.where(fast, value.at[:2].multiply(target / jnp.maximum(share, 1e-3)), value)
     turn = jax.random.bernoulli(key_turn, turn_prob)
     value = jnp.where(turn, value * jnp.asarray([0.0, 0.0, 1.0]), value)
     return jnp.where(jax.random.bernoulli(key_zero, zero_prob), 0.0, value)
+
+
+def planar_share(command: jax.Array, low: jax.Array, high: jax.Array) -> jax.Array:
+    """The largest share of its limit of the command's (vx, vy): high for a positive
+    component, -low for a negative one."""
+    limit = jnp.where(command[:2] >= 0.0, high[:2], -low[:2])
+    return jnp.max(jnp.abs(command[:2]) / jnp.maximum(limit, 1e-6))
+
+
+def tracking_by_command(
+    command: jax.Array, lin_vel: jax.Array, ang_vel: jax.Array, low: jax.Array, high: jax.Array
+) -> dict[str, tuple[jax.Array, jax.Array]]:
+    """Each kind of command's tracking error on this step, as (error, applies): the
+    linear error (m/s) of walks forward, backwards, sideways (|vy| at least half its
+    limit) and fast (FAST_SHARE of the range), the yaw-rate error (rad/s) of turns on the
+    spot. Logged while training, they show which gaits a run has learnt (a Go2 learnt to
+    walk backwards last, docs/locomotion.md); every step counts, pushes and command
+    changes too, so they read higher than the eval's."""
+    lin_error = jnp.linalg.norm(lin_vel[:2] - command[:2])
+    yaw_error = jnp.abs(ang_vel[2] - command[2])
+    planar = jnp.abs(command[:2]).max() > 1e-3
+    return {
+        "forward": (lin_error, command[0] > 0.1),
+        "backwards": (lin_error, command[0] < -0.1),
+        "sideways": (lin_error, jnp.abs(command[1]) >= 0.5 * jnp.maximum(high[1], -low[1])),
+        "fast": (lin_error, planar_share(command, low, high) >= FAST_SHARE),
+        "turn_in_place": (yaw_error, ~planar & (jnp.abs(command[2]) > 0.1)),
+    }
 
 
 def _uniform(key: jax.Array, half_width: float, shape: tuple[int, ...]) -> jax.Array:
@@ -400,6 +427,13 @@ class LocomotionEnv:
         metrics = {f"reward/{k}": finite_or_zero(v) for k, v in terms.items()}
         metrics["env/fall"] = (fall & finite).astype(jnp.float32)
         metrics["env/nonfinite"] = (~finite).astype(jnp.float32)
+        by_command = tracking_by_command(
+            state.command, base.lin_vel, base.ang_vel, self._command_low, self._command_high
+        )
+        for kind, (error, applies) in by_command.items():
+            applies = (applies & finite).astype(jnp.float32)
+            metrics[f"masked_mean/track/{kind}/value"] = applies * finite_or_zero(error)
+            metrics[f"masked_mean/track/{kind}/mask"] = applies
         obs = jax.tree.map(finite_or_zero, obs)
         return state.replace(
             data=jax.tree.map(partial_where(finite), data, state.data),

@@ -104,7 +104,14 @@ class RewardConfig:
         return {name: float(getattr(self, name)) for name in TERMS}
 
 
-METRIC_NAMES = tuple(f"reward/{t}" for t in TERMS) + ("env/fall", "env/nonfinite")
+TRACKED_COMMANDS = ("forward", "backwards", "sideways", "fast", "turn_in_place")
+"""The kinds of command whose tracking error the env reports: ``track/<kind>``, a mean
+over the steps of that kind (train.ppo's "masked_mean/" metrics)."""
+METRIC_NAMES = (
+    tuple(f"reward/{t}" for t in TERMS)
+    + ("env/fall", "env/nonfinite")
+    + tuple(f"masked_mean/track/{k}/{part}" for k in TRACKED_COMMANDS for part in ("value", "mask"))
+)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -181,6 +181,29 @@ def test_logged_rewards_match_the_terms(go2):
     np.testing.assert_allclose(nxt.reward, total, rtol=1e-5, atol=1e-7)
 
 
+def test_tracking_by_command_sorts_the_errors_by_kind_of_command(go2):
+    spec = robots.load_spec("go2")  # vx, wz in [-1, 1], vy in [-0.4, 0.4]
+    low, high = jnp.asarray(spec.command_low), jnp.asarray(spec.command_high)
+    lin_vel, ang_vel = jnp.asarray([0.3, 0.0, 0.05]), jnp.asarray([0.0, 0.0, 0.1])
+
+    def kinds(command):
+        by_kind = loco.tracking_by_command(jnp.asarray(command), lin_vel, ang_vel, low, high)
+        return {k: float(e) for k, (e, applies) in by_kind.items() if applies}
+
+    assert kinds([-0.9, 0.0, 0.0]) == pytest.approx({"backwards": 1.2, "fast": 1.2})
+    assert kinds([0.5, 0.2, 0.0]) == pytest.approx({"forward": 0.2 * 2**0.5, "sideways": 0.2 * 2**0.5})
+    assert kinds([0.0, 0.0, -0.5]) == pytest.approx({"turn_in_place": 0.6})
+    assert kinds([0.0, 0.0, 0.0]) == {}
+    # The step logs them as masked means: value where the command's kind applies, else 0.
+    nxt = go2.step(go2.state, go2.zeros)
+    command = np.asarray(go2.state.command)
+    backwards = np.asarray(nxt.metrics["masked_mean/track/backwards/mask"])
+    np.testing.assert_array_equal(backwards, (command[:, 0] < -0.1).astype(np.float32))
+    critic = np.asarray(nxt.obs["critic"])
+    lin_error = np.linalg.norm(critic[:, go2.env.layout.critic["base_lin_vel"]][:, :2] - command[:, :2], axis=-1)
+    np.testing.assert_allclose(nxt.metrics["masked_mean/track/backwards/value"], backwards * lin_error, rtol=1e-4, atol=1e-6)
+
+
 def test_falls_terminate_and_autoreset_keeps_the_final_obs(go2):
     env, state = go2.env, _standing(go2, go2.state)
     qpos = state.data.qpos

@@ -220,3 +220,13 @@ def test_the_progress_line_says_when_no_episode_ended() -> None:
     assert ppo_loop._episode_figures({"episode/return": float("nan")}) == "no episode ended in this call"
     assert ppo_loop._episode_figures({}) == "no episode ended in this call"
     assert ppo_loop._episode_figures({"episode/return": 3.14159, "episode/length": 99.6}) == "return 3.14, length 100"
+
+
+def test_masked_means_are_the_mean_over_the_masked_steps() -> None:
+    # Call means of value * mask and of mask; their ratio is the mean where the mask is 1.
+    host = ppo.summarize({"episode/count": 0.0, "episode/return_sum": 0.0, "episode/length_sum": 0.0,
+                          "masked_mean/track/backwards/value": 0.05, "masked_mean/track/backwards/mask": 0.25,
+                          "masked_mean/track/fast/value": 0.0, "masked_mean/track/fast/mask": 0.0})  # fmt: skip
+    assert host["track/backwards"] == pytest.approx(0.2)
+    assert "track/fast" not in host  # no fast step in the call: nothing to average
+    assert not any(k.startswith("masked_mean/") for k in host)

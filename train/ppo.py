@@ -46,6 +46,10 @@ from . import distributed
 EPISODE_END = "episode_end/"
 """Env metrics under this prefix are read where an episode ended and reported as
 ``episode/<name>``: their mean over the episodes that ended (e.g. success)."""
+MASKED_MEAN = "masked_mean/"
+"""Env metrics ``masked_mean/<name>/value`` (a value where a 0/1 mask is 1, else 0) and
+``masked_mean/<name>/mask`` are reported as ``<name>``: the value's mean over the steps
+where the mask is 1 (e.g. the tracking error of the steps commanded backwards)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -461,6 +465,10 @@ def summarize(metrics: dict) -> dict[str, float]:
         total = host.pop(name)
         if count > 0:
             host["episode/" + name[len(EPISODE_END):]] = total / count
+    for name in [k for k in host if k.startswith(MASKED_MEAN) and k.endswith("/value")]:
+        value, mask = host.pop(name), host.pop(name[: -len("value")] + "mask")
+        if mask > 0:
+            host[name[len(MASKED_MEAN) : -len("/value")]] = value / mask
     if count > 0:
         host["episode/return"] = returns / count
         host["episode/length"] = lengths / count
