@@ -191,17 +191,23 @@ def test_tracking_by_command_sorts_the_errors_by_kind_of_command(go2):
         return {k: float(e) for k, (e, applies) in by_kind.items() if applies}
 
     assert kinds([-0.9, 0.0, 0.0]) == pytest.approx({"backwards": 1.2, "fast": 1.2})
-    assert kinds([0.5, 0.2, 0.0]) == pytest.approx({"forward": 0.2 * 2**0.5, "sideways": 0.2 * 2**0.5})
+    diagonal = 0.2 * 2**0.5
+    assert kinds([0.5, 0.2, 0.0]) == pytest.approx({"forward": diagonal, "sideways": diagonal})
     assert kinds([0.0, 0.0, -0.5]) == pytest.approx({"turn_in_place": 0.6})
     assert kinds([0.0, 0.0, 0.0]) == {}
     # The step logs them as masked means: value where the command's kind applies, else 0.
-    nxt = go2.step(go2.state, go2.zeros)
-    command = np.asarray(go2.state.command)
-    backwards = np.asarray(nxt.metrics["masked_mean/track/backwards/mask"])
-    np.testing.assert_array_equal(backwards, (command[:, 0] < -0.1).astype(np.float32))
-    critic = np.asarray(nxt.obs["critic"])
-    lin_error = np.linalg.norm(critic[:, go2.env.layout.critic["base_lin_vel"]][:, :2] - command[:, :2], axis=-1)
-    np.testing.assert_allclose(nxt.metrics["masked_mean/track/backwards/value"], backwards * lin_error, rtol=1e-4, atol=1e-6)
+    command = np.asarray([[-0.5, 0.0, 0.0], [0.5, 0.3, 0.0], [0.0, 0.0, 0.5]], np.float32)
+    nxt = go2.step(go2.state.replace(command=jnp.asarray(command)), go2.zeros)
+    mask = {k: np.asarray(nxt.metrics[f"masked_mean/track/{k}/mask"]) for k in loco.TRACKED_COMMANDS}
+    assert {k: m.tolist() for k, m in mask.items()} == {
+        "forward": [0, 1, 0], "backwards": [1, 0, 0], "sideways": [0, 1, 0],
+        "fast": [0, 0, 0], "turn_in_place": [0, 0, 1],
+    }  # fmt: skip
+    lin_vel = np.asarray(nxt.obs["critic"])[:, go2.env.layout.critic["base_lin_vel"]]
+    lin_error = np.linalg.norm(lin_vel[:, :2] - command[:, :2], axis=-1)
+    np.testing.assert_allclose(
+        nxt.metrics["masked_mean/track/backwards/value"], mask["backwards"] * lin_error, rtol=1e-4, atol=1e-6
+    )
 
 
 def test_falls_terminate_and_autoreset_keeps_the_final_obs(go2):
