@@ -12,14 +12,15 @@ set -euo pipefail
 export PYTHONUNBUFFERED=1
 OUT=${OUT:-/tmp/out}
 ROBOT=${ROBOT:-go2}
+PRESET=${PRESET:-gpu}  # test: a CPU check of the script itself
 MINUTES=${MINUTES:-4.4}
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/device.txt"
+(nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/device.txt") || true
 while read -r name items; do
   [ -z "$name" ] && continue
   sets=()
   for item in $items; do sets+=(--set "$item"); done
   mkdir -p "$OUT/$name"
-  lovon train locomotion --preset gpu --robot "$ROBOT" --out "/tmp/probes/$name" \
+  lovon train locomotion --preset "$PRESET" --robot "$ROBOT" --out "/tmp/probes/$name" \
     --max-minutes "$MINUTES" --set refine.share=0 "${sets[@]}" > "$OUT/$name/train.log" 2>&1 \
     || echo "$name: the run failed (see $name/train.log)"
   for f in metrics.jsonl config.json summary.json; do
