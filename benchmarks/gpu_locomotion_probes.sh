@@ -7,7 +7,9 @@
 # wheel install line:
 #   ROBOT=go2 MINUTES=4.4 VARIANTS=$'preset\nmb32u4 ppo.num_minibatches=32 ppo.num_updates_per_batch=4' \
 #     bash benchmarks/gpu_locomotion_probes.sh
-# Results under $OUT/NAME/: metrics.jsonl, config.json, summary.json, train.log.
+# Results: $OUT/NAME.tgz per variant (NAME/: metrics.jsonl, config.json, summary.json,
+# train.log), one file each because the device returns at most 8 files; unpack them with
+# `for f in *.tgz; do tar xzf $f; done` before gait_onsets.py.
 set -euo pipefail
 export PYTHONUNBUFFERED=1
 OUT=${OUT:-/tmp/out}
@@ -19,11 +21,12 @@ while read -r name items; do
   [ -z "$name" ] && continue
   sets=()
   for item in $items; do sets+=(--set "$item"); done
-  mkdir -p "$OUT/$name"
+  mkdir -p "/tmp/probe_results/$name"
   lovon train locomotion --preset "$PRESET" --robot "$ROBOT" --out "/tmp/probes/$name" \
-    --max-minutes "$MINUTES" --set refine.share=0 "${sets[@]}" > "$OUT/$name/train.log" 2>&1 \
+    --max-minutes "$MINUTES" --set refine.share=0 "${sets[@]}" > "/tmp/probe_results/$name/train.log" 2>&1 \
     || echo "$name: the run failed (see $name/train.log)"
   for f in metrics.jsonl config.json summary.json; do
-    cp "/tmp/probes/$name/$f" "$OUT/$name/" 2>/dev/null || true
+    cp "/tmp/probes/$name/$f" "/tmp/probe_results/$name/" 2>/dev/null || true
   done
+  tar czf "$OUT/$name.tgz" -C /tmp/probe_results "$name"
 done <<< "$VARIANTS"

@@ -1,5 +1,6 @@
 #!/bin/bash
-# The B2 from scratch in one command (not run yet): its 2026-12-14 scratch recipe (termination
+# The B2 from scratch in one command (ran in session 26 with MAX_MIN=9.6 STEPS=320000000:
+# ../2026-12-23-gpu-b2-one-command/): its 2026-12-14 scratch recipe (termination
 # -2, tracking 1.5, pushes <= 0.75 m/s, entropy 0.005, 8 x 2), the refining's command mix from
 # the start, and its last share refined in the same program as the Go2's gpu preset is (a dear
 # fall, both tracking terms 1.5, lr 1e-4, entropy 0.003). About 330M steps fit ten minutes at
