@@ -16,12 +16,13 @@ Observations are ``{"policy": [policy_size], "critic": [critic_size]}`` (float32
     policy  base_ang_vel 3 (rad/s, base frame: what the IMU gyro reads), gravity 3
             (unit vector, base frame), command 3 (vx, vy m/s, wz rad/s), joint_pos nu
             (rad, minus the default pose), joint_vel nu (rad/s), last_action nu;
-            with uniform noise on all but command and last_action.
-    critic  the policy fields without noise, then base_lin_vel 3 (m/s, base frame),
-            domain 5 (DOMAIN_FIELDS), feet_contact n_feet (0/1).
+            with uniform noise on all but command and last_action. With
+            ``EnvConfig.policy_lin_vel``, base_lin_vel 3 (m/s, base frame) first.
+    critic  the policy fields without noise, then base_lin_vel 3 (m/s, base frame;
+            unless the policy has it), domain 5 (DOMAIN_FIELDS), feet_contact n_feet (0/1).
 
-All three robots have 12 actuated joints: policy 45; critic 57 (Go2, B2: 4 feet)
-and 55 (H1-2: 2 feet). ``obs_layout`` names the slices.
+All three robots have 12 actuated joints: policy 45 (48 with the linear velocity);
+critic 57 (Go2, B2: 4 feet) and 55 (H1-2: 2 feet). ``obs_layout`` names the slices.
 
 Physics quantities come from qpos/qvel (the free joint's qvel is the world-frame
 linear and the base-frame angular velocity), so the env turns MuJoCo sensors off:
@@ -272,7 +273,7 @@ class LocomotionEnv:
         )
         self._base_body = model.body(spec.base_body).id
         check_config(config, float(model.body_mass[self._base_body]))
-        self.layout = obs_layout(spec.num_joints, len(spec.foot_names))
+        self.layout = obs_layout(spec.num_joints, len(spec.foot_names), config.policy_lin_vel)
         # MJX's default device is jax.devices()[0], another process's with several
         device = jax.local_devices()[0]
         self._mx = mjx.put_model(model, impl="jax", device=device)
@@ -303,6 +304,7 @@ class LocomotionEnv:
             name: getattr(config, f"{name}_range") for name in DOMAIN_FIELDS
         }
         noise = {
+            "base_lin_vel": config.noise_lin_vel,
             "base_ang_vel": config.noise_ang_vel,
             "gravity": config.noise_gravity,
             "joint_pos": config.noise_joint_pos,
@@ -536,23 +538,24 @@ class LocomotionEnv:
         contact: jax.Array,
         key_noise: jax.Array,
     ) -> dict[str, jax.Array]:
-        clean = jnp.concatenate(
-            [
-                base.ang_vel,
-                base.gravity,
-                command,
-                base.joint_pos,
-                base.joint_vel,
-                last_action,
-            ]
-        )
+        fields = {
+            "base_lin_vel": base.lin_vel,
+            "base_ang_vel": base.ang_vel,
+            "gravity": base.gravity,
+            "command": command,
+            "joint_pos": base.joint_pos,
+            "joint_vel": base.joint_vel,
+            "last_action": last_action,
+            "domain": domain.as_array(),
+            "feet_contact": contact.astype(jnp.float32),
+        }
+        clean = jnp.concatenate([fields[name] for name in self.layout.policy])
         policy = clean
         if self.config.noise_level > 0.0:
             noise = jax.random.uniform(key_noise, clean.shape, minval=-1.0)
             policy = clean + self._noise_scale * noise
-        critic = jnp.concatenate(
-            [clean, base.lin_vel, domain.as_array(), contact.astype(jnp.float32)]
-        )
+        extra = [fields[name] for name in self.layout.critic if name not in self.layout.policy]
+        critic = jnp.concatenate([clean, *extra])
         return {"policy": policy, "critic": critic}
 
     def _reward_terms(

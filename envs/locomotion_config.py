@@ -25,7 +25,10 @@ POLICY_FIELDS = (
     "joint_vel",
     "last_action",
 )
-CRITIC_EXTRA_FIELDS = ("base_lin_vel", "domain", "feet_contact")
+LIN_VEL_FIELD = "base_lin_vel"
+"""Observed by the policy only with ``EnvConfig.policy_lin_vel`` (first, as legged_gym's
+actor has it); the critic always has it."""
+CRITIC_EXTRA_FIELDS = (LIN_VEL_FIELD, "domain", "feet_contact")
 DOMAIN_FIELDS = (
     "friction_scale",
     "mass_scale",
@@ -119,9 +122,9 @@ class ObsLayout:
     """Ordered observation fields and their slices.
 
     Attributes:
-        policy: field -> slice of the policy observation, in POLICY_FIELDS order.
+        policy: field -> slice of the policy observation (``policy_fields``' order).
         critic: field -> slice of the critic observation (the policy fields, then
-            CRITIC_EXTRA_FIELDS).
+            those of CRITIC_EXTRA_FIELDS the policy lacks).
     """
 
     policy: dict[str, slice]
@@ -144,16 +147,18 @@ def _slices(sizes: list[tuple[str, int]]) -> dict[str, slice]:
     return out
 
 
-def obs_layout(num_joints: int, num_feet: int) -> ObsLayout:
-    """The observation layout of a robot with ``num_joints`` actuators."""
-    policy = [(n, 3) for n in POLICY_FIELDS[:3]] + [
-        (n, num_joints) for n in POLICY_FIELDS[3:]
-    ]
-    extra = [
-        ("base_lin_vel", 3),
-        ("domain", len(DOMAIN_FIELDS)),
-        ("feet_contact", num_feet),
-    ]
+def policy_fields(lin_vel: bool = False) -> tuple[str, ...]:
+    """The policy observation's fields, in order: POLICY_FIELDS, after the base's linear
+    velocity when the policy sees it (``EnvConfig.policy_lin_vel``)."""
+    return ((LIN_VEL_FIELD,) if lin_vel else ()) + POLICY_FIELDS
+
+
+def obs_layout(num_joints: int, num_feet: int, policy_lin_vel: bool = False) -> ObsLayout:
+    """The observation layout of a robot with ``num_joints`` actuators and ``num_feet`` feet."""
+    widths = {"domain": len(DOMAIN_FIELDS), "feet_contact": num_feet}
+    widths.update({n: num_joints for n in ("joint_pos", "joint_vel", "last_action")})
+    policy = [(n, widths.get(n, 3)) for n in policy_fields(policy_lin_vel)]
+    extra = [(n, widths.get(n, 3)) for n in CRITIC_EXTRA_FIELDS if n not in dict(policy)]
     return ObsLayout(policy=_slices(policy), critic=_slices(policy + extra))
 
 
@@ -173,7 +178,13 @@ class EnvConfig:
             fastest fifth of the range (``sample_command``), where the policies fall
             most; 0 keeps commands uniform. Evaluation always draws the default mix
             (``eval_env_config``).
+        policy_lin_vel: the policy also observes the base's linear velocity (base
+            frame, with ``noise_lin_vel``), as legged_gym's and MuJoCo Playground's
+            actors do; off, it is blind to it, as the shipped policies are. The policy
+            file records its fields (``observation_fields``), so the navigation env,
+            the eval and ``MujocoRobot`` build what it was trained on.
         noise_level: multiplies every observation-noise amplitude (0 = no noise).
+        noise_lin_vel: base linear velocity noise amplitude, m/s (policy_lin_vel).
         noise_ang_vel: base angular velocity noise amplitude, rad/s.
         noise_gravity: projected gravity noise amplitude (unit vector).
         noise_joint_pos: joint position noise amplitude, rad.
@@ -204,7 +215,9 @@ class EnvConfig:
     zero_command_prob: float = 0.1
     turn_in_place_prob: float = 0.2
     fast_command_prob: float = 0.0
+    policy_lin_vel: bool = False
     noise_level: float = 1.0
+    noise_lin_vel: float = 0.1
     noise_ang_vel: float = 0.2
     noise_gravity: float = 0.05
     noise_joint_pos: float = 0.01

@@ -40,10 +40,12 @@ def default_policy_dir(robot: str) -> Path:
     return robots.robot_dir(robot) / "policy"
 
 
-def navigation_env_config() -> EnvConfig:
-    """The locomotion env as the navigation env drives it: no resampling, pushes or limit."""
+def navigation_env_config(policy_lin_vel: bool = False) -> EnvConfig:
+    """The locomotion env as the navigation env drives it: no resampling, pushes or limit,
+    and the observations of the walking policy (``policy_lin_vel``: it sees its velocity)."""
     return dataclasses.replace(EnvConfig(), command_resample_s=NEVER_S, episode_length_s=NEVER_S,
-                               push_max_speed=0.0, zero_command_prob=0.0)  # fmt: skip
+                               push_max_speed=0.0, zero_command_prob=0.0,
+                               policy_lin_vel=policy_lin_vel)  # fmt: skip
 
 
 def yaw_quat(yaw):
@@ -75,7 +77,7 @@ class PhysicsBase:
         policy = load_policy(policy_dir)
         if policy.robot != robot:
             raise PolicyFileError(f"{policy_dir} drives {policy.robot!r}, not {robot!r}")
-        self.env = make_env(robot, navigation_env_config())
+        self.env = make_env(robot, navigation_env_config(policy.sees_lin_vel))
         if policy.observation_size != self.env.layout.policy_size:
             raise PolicyFileError(f"{policy_dir}: observation size {policy.observation_size}, "
                                   f"the {robot} env gives {self.env.layout.policy_size}")  # fmt: skip

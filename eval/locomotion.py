@@ -136,7 +136,8 @@ class PolicySource:
     Attributes:
         policy_dir: the directory holding policy.json and policy.safetensors.
         robot: the robot the policy drives.
-        env: the training run's EnvConfig (EnvConfig() for a bare policy).
+        env: the training run's EnvConfig (for a bare policy, the default one with the
+            policy's observations: ``bare_policy_env``).
         default_out: where the report goes unless --out is given.
     """
 
@@ -188,7 +189,7 @@ def find_policy(run: str | Path | None, robot: str | None = None) -> PolicySourc
                 f"`lovon train locomotion --robot {robot}` and pass its RUN directory"
             )
         source = PolicySource(
-            policy_dir, robot, EnvConfig(), Path(f"locomotion-eval-{robot}")
+            policy_dir, robot, bare_policy_env(policy_dir), Path(f"locomotion-eval-{robot}")
         )
     else:
         source = _resolve_path(Path(run))
@@ -209,7 +210,12 @@ def _resolve_path(run: Path) -> PolicySource:
     if run.name == "policy" and (run.parent / "config.json").is_file():
         return _source_from_run(run.parent)  # a run's policy/
     robot = load_policy(run).robot
-    return PolicySource(run, robot, EnvConfig(), run / "report")
+    return PolicySource(run, robot, bare_policy_env(run), run / "report")
+
+
+def bare_policy_env(policy_dir: Path) -> EnvConfig:
+    """The default env with the observations the policy in ``policy_dir`` was trained on."""
+    return EnvConfig(policy_lin_vel=load_policy(policy_dir).sees_lin_vel)
 
 
 # -- the batched rollout (MJX) --------------------------------------------------
@@ -569,6 +575,11 @@ def _check_policy_env(policy: LocomotionPolicy, env: LocomotionEnv) -> None:
     from lovon_jax.runtime.mujoco_robot import check_policy_fits
 
     check_policy_fits(policy, env.spec)
+    if policy.observation_fields != tuple(env.layout.policy):
+        raise PolicyFileError(
+            f"the policy observes {list(policy.observation_fields)} but the env gives "
+            f"{list(env.layout.policy)}: evaluate it with its run's config (env.policy_lin_vel)"
+        )
     if abs(float(policy.meta.get("control_dt", env.dt)) - env.dt) > 1e-9:
         raise PolicyFileError(
             f"the policy acts every {policy.meta['control_dt']} s but the env every {env.dt} s"

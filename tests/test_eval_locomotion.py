@@ -283,3 +283,14 @@ def test_the_report_lists_the_falls_with_their_commands_and_conditions(results) 
     assert "Falls (1):" in text and "| 3 | 0.50 | -0.20 | 1.00 | 5.02 | 0.55 | 2.7 |" in text
     assert "| payload (kg) | " in text and "| friction scale | " in text  # the rates by thirds
     assert "Falls" not in markdown_report({**results, "falls": []})
+
+
+def test_a_bare_policy_is_evaluated_with_the_observations_it_was_trained_on(tmp_path: Path) -> None:
+    from lovon_jax.envs.locomotion import make_env
+    from lovon_jax.runtime.locomotion_policy import load_policy
+
+    seeing = save_random_policy(tmp_path / "sees", "go2", lin_vel=True)
+    assert ev.find_policy(seeing).env.policy_lin_vel
+    assert not ev.find_policy(None, robot="go2").env.policy_lin_vel
+    with pytest.raises(PolicyFileError, match="evaluate it with its run's config"):
+        ev._check_policy_env(load_policy(seeing), make_env("go2", EnvConfig()))

@@ -50,6 +50,26 @@ def go2():
     )
 
 
+def test_a_policy_that_sees_its_velocity_gets_it_first():
+    """``policy_lin_vel``: the policy's observation begins with the base-frame linear
+    velocity (noise-free here), then the blind policy's fields; the critic keeps its size."""
+    from lovon_jax.runtime.mujoco_robot import rotate_inverse
+
+    env = make_env("go2", EnvConfig(policy_lin_vel=True, noise_level=0.0))
+    assert env.observation_size == {"policy": (48,), "critic": (57,)}
+    assert tuple(env.layout.policy) == ("base_lin_vel", *loco.POLICY_FIELDS)
+    state = jax.jit(jax.vmap(env.reset), compiler_options=FAST_COMPILE)(
+        jax.random.split(jax.random.key(1), BATCH)
+    )
+    policy = np.asarray(state.obs["policy"])
+    qpos, qvel = np.asarray(state.data.qpos), np.asarray(state.data.qvel)
+    for i in range(BATCH):
+        np.testing.assert_allclose(policy[i, 0:3], rotate_inverse(qvel[i, 0:3], qpos[i, 3:7]), atol=1e-5)
+    np.testing.assert_allclose(policy[:, 3:6], qvel[:, 3:6], atol=1e-6)  # base_ang_vel
+    np.testing.assert_allclose(policy[:, 9:12], np.asarray(state.command), atol=1e-6)
+    assert np.abs(policy[:, 0:2]).max() > 0.01  # reset's velocity noise: the check can fail
+
+
 def _standing(go2, state):
     """``state`` at the exact home pose, at rest, nominal physics, zero command."""
     home_qpos = robots.load_model("go2").key("home").qpos

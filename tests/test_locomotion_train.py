@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from lovon_jax.envs.locomotion import make_env
-from lovon_jax.envs.locomotion_config import TERMS
+from lovon_jax.envs.locomotion_config import POLICY_FIELDS, TERMS
 from lovon_jax.train.locomotion import (
     find_locomotion_dir,
     load_locomotion_config,
@@ -26,6 +26,7 @@ from lovon_jax.runtime.locomotion_policy import (
     PolicyFileError,
     load_policy,
     policy_action,
+    save_random_policy,
 )
 
 
@@ -90,6 +91,7 @@ def test_saved_policy_acts_like_the_trained_network(cut_and_resumed) -> None:
     out = cut_and_resumed[0]
     policy = load_policy(out / "policy")
     assert policy.robot == "go2" and policy.action_size == 12 and policy.observation_size == 45
+    assert policy.meta["observation_fields"] == list(POLICY_FIELDS) and not policy.sees_lin_vel
     obs = np.random.default_rng(0).normal(size=(4, 45)).astype(np.float32)
     numpy_action = policy_action(policy, obs)
     jax_action = policy_action(policy.as_arrays(jnp.asarray), jnp.asarray(obs), xp=jnp)
@@ -174,7 +176,9 @@ def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tm
 def test_init_from_refuses_a_policy_that_does_not_fit(tmp_path: Path) -> None:
     cases = ((robots.robot_dir("b2") / "policy", "a b2 policy, and this run trains go2"),
              (robots.robot_dir("go2") / "policy", "set ppo.policy_hidden=\\[512, 256, 128\\]"),
-             (tmp_path, "neither a run with checkpoints/ nor a policy directory"))  # fmt: skip
+             (tmp_path, "neither a run with checkpoints/ nor a policy directory"),
+             (save_random_policy(tmp_path / "sees", "go2", hidden_sizes=(16, 16), lin_vel=True),
+              "48 numbers\\), this run's policy 45; set env.policy_lin_vel=true"))  # fmt: skip
     for i, (source, match) in enumerate(cases):
         config = apply_overrides(locomotion_preset("test", "go2"), [f"init_from={source}"])
         with pytest.raises((ConfigError, FileNotFoundError), match=match):

@@ -25,6 +25,7 @@ from locomotion_helpers import save_random_policy
 from lovon_jax import robots
 from lovon_jax.eval.locomotion import command_sweep
 from lovon_jax.runtime.locomotion_policy import (
+    POLICY_FIELDS,
     PolicyFileError,
     load_policy,
     policy_action,
@@ -77,9 +78,14 @@ def test_the_robot_runtime_leaves_jax_out(policy_dir) -> None:
 
 
 def test_observation_layout_and_fall_limits_are_the_envs() -> None:
-    from lovon_jax.envs.locomotion_config import POLICY_FIELDS, EnvConfig, obs_layout
+    from lovon_jax.envs import locomotion_config as env_layout
+    from lovon_jax.envs.locomotion_config import EnvConfig, obs_layout
+    from lovon_jax.runtime import locomotion_policy as runtime_layout
 
-    assert mr.POLICY_FIELDS == POLICY_FIELDS
+    assert runtime_layout.POLICY_FIELDS == env_layout.POLICY_FIELDS
+    assert runtime_layout.LIN_VEL_FIELD == env_layout.LIN_VEL_FIELD
+    assert tuple(obs_layout(12, 4, policy_lin_vel=True).policy) == (
+        runtime_layout.LIN_VEL_FIELD, *runtime_layout.POLICY_FIELDS)  # fmt: skip
     default = EnvConfig()
     config = mr.MujocoRobotConfig()
     assert config.max_tilt_deg == default.max_tilt_deg
@@ -187,6 +193,38 @@ def test_bad_policies_are_refused(tmp_path, policy_dir) -> None:
     no_policy = mr.MujocoRobot("go2")
     with pytest.raises(ValueError, match="no locomotion policy"):
         no_policy.step()
+    for fields, match in (
+        (["base_lin_vel", "gravity"], "not a layout"),  # unknown order
+        (["base_lin_vel", *POLICY_FIELDS], "make 48 numbers"),  # a blind policy's tensors
+    ):
+        relabelled = save_random_policy(tmp_path / f"fields{len(fields)}", "go2")
+        meta = json.loads((relabelled / "policy.json").read_text())
+        (relabelled / "policy.json").write_text(json.dumps({**meta, "observation_fields": fields}))
+        with pytest.raises(PolicyFileError, match=match):
+            load_policy(relabelled)
+
+
+def test_a_policy_that_sees_its_velocity_observes_it_first(tmp_path) -> None:
+    """A policy trained with ``EnvConfig.policy_lin_vel`` gets 48 numbers: the base-frame
+    linear velocity, then the 45 of a blind one, from the same state."""
+    seeing = mr.MujocoRobot.from_policy_dir(save_random_policy(tmp_path / "sees", "go2", lin_vel=True))
+    blind = mr.MujocoRobot("go2")
+    qvel = np.zeros(seeing.model.nv)
+    qvel[0:3] = [0.4, -0.2, 0.1]  # world frame
+    qpos = seeing.model.key("home").qpos.copy()
+    qpos[3:7] = [math.cos(0.4), 0.0, 0.0, math.sin(0.4)]  # yawed 0.8 rad
+    for robot in (seeing, blind):
+        robot.reset(qpos, qvel)
+        robot.set_command(0.3, 0.0, 0.2)
+    obs = seeing.observation()
+    assert obs.shape == (48,) and seeing.policy.sees_lin_vel
+    np.testing.assert_allclose(obs[0:3], seeing.state().lin_vel, atol=1e-6)
+    np.testing.assert_allclose(obs[0:3], mr.rotate_inverse(qvel[0:3], qpos[3:7]), atol=1e-6)
+    assert abs(obs[1]) > 0.1  # the yaw turns the world's x, y into the base's
+    np.testing.assert_array_equal(obs[3:], blind.observation())
+    assert seeing.step().time > 0.0
+    seeing.close()
+    blind.close()
 
 
 def test_render_front_and_tracking_cameras(robot) -> None:

@@ -216,3 +216,12 @@ def test_the_env_labels_with_the_configured_teacher(kinematic) -> None:
     assert float(stepped.teacher.motion[2]) == pytest.approx(nav.FOLLOW_SEARCH_YAW_RATE)  # still searching, unseen
     with pytest.raises(ConfigError, match="unknown teacher 'oracle'"):
         nav.NavConfig(teacher="oracle")
+
+
+def test_the_physics_base_gives_a_walking_policy_the_observations_it_was_trained_on(tmp_path) -> None:
+    from lovon_jax.envs.navigation_physics import PhysicsBase
+    from lovon_jax.runtime.locomotion_policy import save_random_policy
+
+    seeing = save_random_policy(tmp_path / "sees", "go2", lin_vel=True)
+    assert PhysicsBase("go2", 0.1, seeing).env.layout.policy_size == 48
+    assert PhysicsBase("go2", 0.1, save_random_policy(tmp_path / "blind", "go2")).env.layout.policy_size == 45

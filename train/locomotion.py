@@ -97,6 +97,7 @@ def export_policy(out: Path, env: LocomotionEnv, params: ppo.PolicyParams) -> Pa
         "default_pose": np.asarray(spec.default_pose, np.float64).tolist(),
         "command_low": np.asarray(spec.command_low, np.float64).tolist(),
         "command_high": np.asarray(spec.command_high, np.float64).tolist(),
+        "observation_fields": list(env.layout.policy),
     }
     return save_policy(
         out / "policy",
@@ -138,6 +139,13 @@ def _start_from_policy(state: ppo.TrainingState, source: Path, robot: str, log) 
     policy = load_policy(source)
     if policy.robot != robot:
         raise ConfigError(f"init_from {source}: a {policy.robot} policy, and this run trains {robot}")
+    observed = state.params.normalizer.mean["policy"].shape[0]
+    if policy.observation_size != observed:
+        raise ConfigError(
+            f"init_from {source}: it observes {list(policy.observation_fields)} "
+            f"({policy.observation_size} numbers), this run's policy {observed}; "
+            f"set env.policy_lin_vel={str(policy.sees_lin_vel).lower()}"
+        )
     kernels, biases = ppo.policy_mlp_arrays(state.params.policy)
     ours, theirs = [k.shape for k in kernels], [k.shape for k in policy.kernels]
     if ours != theirs:

@@ -8,7 +8,11 @@ A locomotion run saves its policy in ``RUN/policy/``:
     policy.json          {"format": "lovon-locomotion-policy", "version": 1, "robot",
                          "activation": "swish", "observation_size", "action_size",
                          "hidden_sizes", "control_dt", "action_scale", "default_pose",
-                         "command_low", "command_high", "sha256": of policy.safetensors}
+                         "command_low", "command_high", "observation_fields", "sha256":
+                         of policy.safetensors}
+
+``observation_fields`` names the observation's parts in order (files without it have
+POLICY_FIELDS, what every policy observed before the field existed).
 
 The action is the mode of Brax's tanh-normal policy: ``tanh(loc)``, where ``loc`` is
 the first half of the MLP's output. It is written once here against an array
@@ -31,6 +35,12 @@ FORMAT = "lovon-locomotion-policy"
 VERSION = 1
 TENSORS_FILE = "policy.safetensors"
 META_FILE = "policy.json"
+# The policy observation's parts, in order (envs/locomotion_config's; a test checks that
+# they agree): POLICY_FIELDS, or LIN_VEL_FIELD then POLICY_FIELDS. Each is 3 numbers but
+# the JOINT_FIELDS, one per actuated joint.
+POLICY_FIELDS = ("base_ang_vel", "gravity", "command", "joint_pos", "joint_vel", "last_action")
+LIN_VEL_FIELD = "base_lin_vel"
+JOINT_FIELDS = ("joint_pos", "joint_vel", "last_action")
 
 
 class PolicyFileError(ValueError):
@@ -64,6 +74,15 @@ class LocomotionPolicy:
     @property
     def observation_size(self) -> int:
         return int(self.meta["observation_size"])
+
+    @property
+    def observation_fields(self) -> tuple[str, ...]:
+        return tuple(self.meta.get("observation_fields", POLICY_FIELDS))
+
+    @property
+    def sees_lin_vel(self) -> bool:
+        """Was it trained with the base's linear velocity in its observation?"""
+        return LIN_VEL_FIELD in self.observation_fields
 
     def as_arrays(self, asarray) -> "LocomotionPolicy":
         """The same policy with every array converted by ``asarray`` (e.g. jnp.asarray)."""
@@ -182,7 +201,25 @@ def load_policy(directory: str | Path) -> LocomotionPolicy:
         width = bias.shape[0]
     if width != 2 * meta["action_size"]:
         raise PolicyFileError(f"{tensors_path}: output size {width} != 2 x action_size")
-    return LocomotionPolicy(kernels, biases, obs_mean, obs_std, meta)
+    policy = LocomotionPolicy(kernels, biases, obs_mean, obs_std, meta)
+    _check_fields(policy, meta_path)
+    return policy
+
+
+def _check_fields(policy: LocomotionPolicy, meta_path: Path) -> None:
+    """Raises PolicyFileError unless the observation fields are a known layout of its size."""
+    fields = policy.observation_fields
+    if fields not in (POLICY_FIELDS, (LIN_VEL_FIELD, *POLICY_FIELDS)):
+        raise PolicyFileError(
+            f"{meta_path}: observation_fields {list(fields)} is not a layout this lovon-jax "
+            f"builds: {list(POLICY_FIELDS)}, optionally after {LIN_VEL_FIELD!r}"
+        )
+    size = sum(policy.action_size if f in JOINT_FIELDS else 3 for f in fields)
+    if size != policy.observation_size:
+        raise PolicyFileError(
+            f"{meta_path}: observation_fields {list(fields)} make {size} numbers, "
+            f"the tensors take {policy.observation_size}"
+        )
 
 
 def policy_robot(directory: str | Path) -> str | None:
@@ -211,13 +248,16 @@ def save_random_policy(
     seed: int = 0,
     hidden_sizes: tuple[int, ...] = (32, 32),
     gain: float = 1.0,
+    lin_vel: bool = False,
 ) -> Path:
     """An untrained policy in the real format (LeCun-normal kernels x ``gain``, zero
-    biases, identity normaliser): for tests and for timing without a trained one."""
-    meta = robot_meta(robot)
+    biases, identity normaliser): for tests and for timing without a trained one.
+    ``lin_vel``: one that observes its linear velocity (``EnvConfig.policy_lin_vel``)."""
+    fields = ((LIN_VEL_FIELD,) if lin_vel else ()) + POLICY_FIELDS
+    meta = {**robot_meta(robot), "observation_fields": list(fields)}
     rng = np.random.default_rng(seed)
     nu = len(meta["default_pose"])
-    sizes = [9 + 3 * nu, *hidden_sizes, 2 * nu]
+    sizes = [sum(nu if f in JOINT_FIELDS else 3 for f in fields), *hidden_sizes, 2 * nu]
     kernels = [gain * rng.normal(size=(a, b)) / np.sqrt(a) for a, b in zip(sizes[:-1], sizes[1:])]
     biases = [np.zeros(b) for b in sizes[1:]]
     return save_policy(directory, kernels, biases, np.zeros(sizes[0]), np.ones(sizes[0]), meta)

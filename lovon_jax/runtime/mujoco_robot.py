@@ -58,16 +58,6 @@ from lovon_jax.runtime.locomotion_policy import (
     policy_action,
 )
 
-# The policy observation, in order (envs/locomotion_config.POLICY_FIELDS; a test
-# checks that the two agree).
-POLICY_FIELDS = (
-    "base_ang_vel",
-    "gravity",
-    "command",
-    "joint_pos",
-    "joint_vel",
-    "last_action",
-)
 GRAVITY_DIRECTION = np.array([0.0, 0.0, -1.0])
 TRACKING_CAMERA = "track"
 
@@ -162,6 +152,7 @@ def policy_observation(
     default_pose: np.ndarray,
     command: np.ndarray,
     last_action: np.ndarray,
+    lin_vel: bool = False,
 ) -> np.ndarray:
     """The env's noiseless policy observation [6 + 3 + 3 nu] (float32).
 
@@ -171,10 +162,14 @@ def policy_observation(
         default_pose: [nu] rad.
         command: [3] (vx, vy, wz).
         last_action: [nu] the action of the previous control step.
+        lin_vel: begin with the base's linear velocity (base frame), for a policy
+            trained with ``EnvConfig.policy_lin_vel`` (3 numbers more).
     """
     quat = qpos[3:7]
+    first = [rotate_inverse(qvel[0:3], quat)] if lin_vel else []
     return np.concatenate(
-        [
+        first
+        + [
             qvel[3:6],
             rotate_inverse(GRAVITY_DIRECTION, quat),
             command,
@@ -230,7 +225,7 @@ def check_policy_fits(policy: LocomotionPolicy, spec: robots.RobotSpec) -> None:
     where = f"locomotion policy for {policy.robot!r}"
     if policy.robot != spec.name:
         raise PolicyFileError(f"{where} cannot drive robot {spec.name!r}")
-    expected = 9 + 3 * spec.num_joints
+    expected = 9 + 3 * spec.num_joints + (3 if policy.sees_lin_vel else 0)
     if policy.observation_size != expected or policy.action_size != spec.num_joints:
         raise PolicyFileError(
             f"{where}: observation/action sizes {policy.observation_size}/"
@@ -352,13 +347,15 @@ class MujocoRobot:
         return self._command.copy()
 
     def observation(self) -> np.ndarray:
-        """The policy observation [45] (float32) of the current state."""
+        """The policy observation [45] (float32; [48] for a policy that sees its linear
+        velocity) of the current state."""
         return policy_observation(
             self.data.qpos,
             self.data.qvel,
             self._default_pose,
             self._command,
             self._last_action,
+            self.policy is not None and self.policy.sees_lin_vel,
         )
 
     def act(self) -> np.ndarray:
