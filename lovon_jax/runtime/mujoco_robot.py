@@ -154,7 +154,7 @@ def policy_observation(
     last_action: np.ndarray,
     lin_vel: bool = False,
 ) -> np.ndarray:
-    """The env's noiseless policy observation [6 + 3 + 3 nu] (float32).
+    """The env's noiseless policy observation [6 + 3 + 3 nu], 3 more with ``lin_vel`` (float32).
 
     Args:
         qpos: [7 + nu] free joint (position, quaternion), then joints (rad).
