@@ -16,7 +16,7 @@ import json
 import math
 from pathlib import Path
 
-KINDS = ("forward", "backwards", "sideways", "fast", "turn_in_place")
+from lovon_jax.envs.locomotion_config import TRACKED_COMMANDS
 
 
 def read_calls(run: Path) -> list[dict]:
@@ -24,18 +24,18 @@ def read_calls(run: Path) -> list[dict]:
     if not path.is_file():
         raise SystemExit(f"{run}: no metrics.jsonl (is it a locomotion run directory?)")
     rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    if not rows or f"track/{KINDS[0]}" not in rows[-1]:
+    if not rows or f"track/{TRACKED_COMMANDS[0]}" not in rows[-1]:
         raise SystemExit(f"{path}: no track/* metrics (runs before 2026-12-23 session 25 lack them)")
     return rows
 
 
 def onsets(rows: list[dict], threshold: float) -> dict[str, tuple[int, float] | None]:
     """kind -> (env steps, seconds) of the first call under ``threshold``, or None."""
-    found: dict[str, tuple[int, float] | None] = dict.fromkeys(KINDS)
+    found: dict[str, tuple[int, float] | None] = dict.fromkeys(TRACKED_COMMANDS)
     seconds = 0.0
     for row in rows:
         seconds += row["time_s"]
-        for kind in KINDS:
+        for kind in TRACKED_COMMANDS:
             error = row.get(f"track/{kind}", math.nan)
             if found[kind] is None and error < threshold:
                 found[kind] = (row["step"], seconds)
@@ -43,8 +43,8 @@ def onsets(rows: list[dict], threshold: float) -> dict[str, tuple[int, float] | 
 
 
 def table(runs: list[Path], threshold: float) -> str:
-    head = "| run | " + " | ".join(f"{k}: onset / last" for k in KINDS) + " |"
-    lines = [head, "| --- |" + " --- |" * len(KINDS)]
+    head = "| run | " + " | ".join(f"{k}: onset / last" for k in TRACKED_COMMANDS) + " |"
+    lines = [head, "| --- |" + " --- |" * len(TRACKED_COMMANDS)]
     for run in runs:
         rows = read_calls(run)
         cells = []

@@ -16,7 +16,7 @@ _SPEC.loader.exec_module(gait_onsets)
 
 def _call(step, time_s, forward, backwards):
     row = {"call": step, "step": step, "time_s": time_s}
-    row.update({f"track/{k}": 0.6 for k in gait_onsets.KINDS})
+    row.update({f"track/{k}": 0.6 for k in gait_onsets.TRACKED_COMMANDS})
     row.update({"track/forward": forward, "track/backwards": backwards})
     return row
 

@@ -43,6 +43,11 @@ LIN_VEL_FIELD = "base_lin_vel"
 JOINT_FIELDS = ("joint_pos", "joint_vel", "last_action")
 
 
+def observation_width(fields: tuple[str, ...], num_joints: int) -> int:
+    """How many numbers an observation of ``fields`` holds for ``num_joints`` joints."""
+    return sum(num_joints if f in JOINT_FIELDS else 3 for f in fields)
+
+
 class PolicyFileError(ValueError):
     """A policy directory that is missing, corrupt or of another version."""
 
@@ -214,7 +219,7 @@ def _check_fields(policy: LocomotionPolicy, meta_path: Path) -> None:
             f"{meta_path}: observation_fields {list(fields)} is not a layout this lovon-jax "
             f"builds: {list(POLICY_FIELDS)}, optionally after {LIN_VEL_FIELD!r}"
         )
-    size = sum(policy.action_size if f in JOINT_FIELDS else 3 for f in fields)
+    size = observation_width(fields, policy.action_size)
     if size != policy.observation_size:
         raise PolicyFileError(
             f"{meta_path}: observation_fields {list(fields)} make {size} numbers, "
@@ -257,7 +262,7 @@ def save_random_policy(
     meta = {**robot_meta(robot), "observation_fields": list(fields)}
     rng = np.random.default_rng(seed)
     nu = len(meta["default_pose"])
-    sizes = [sum(nu if f in JOINT_FIELDS else 3 for f in fields), *hidden_sizes, 2 * nu]
+    sizes = [observation_width(fields, nu), *hidden_sizes, 2 * nu]
     kernels = [gain * rng.normal(size=(a, b)) / np.sqrt(a) for a, b in zip(sizes[:-1], sizes[1:])]
     biases = [np.zeros(b) for b in sizes[1:]]
     return save_policy(directory, kernels, biases, np.zeros(sizes[0]), np.ones(sizes[0]), meta)

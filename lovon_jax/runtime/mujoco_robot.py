@@ -55,6 +55,7 @@ from lovon_jax.runtime.locomotion_policy import (
     LocomotionPolicy,
     PolicyFileError,
     load_policy,
+    observation_width,
     policy_action,
 )
 
@@ -225,7 +226,7 @@ def check_policy_fits(policy: LocomotionPolicy, spec: robots.RobotSpec) -> None:
     where = f"locomotion policy for {policy.robot!r}"
     if policy.robot != spec.name:
         raise PolicyFileError(f"{where} cannot drive robot {spec.name!r}")
-    expected = 9 + 3 * spec.num_joints + (3 if policy.sees_lin_vel else 0)
+    expected = observation_width(policy.observation_fields, spec.num_joints)
     if policy.observation_size != expected or policy.action_size != spec.num_joints:
         raise PolicyFileError(
             f"{where}: observation/action sizes {policy.observation_size}/"
