@@ -290,7 +290,9 @@ def test_a_bare_policy_is_evaluated_with_the_observations_it_was_trained_on(tmp_
     from lovon_jax.runtime.locomotion_policy import load_policy
 
     seeing = save_random_policy(tmp_path / "sees", "go2", lin_vel=True)
+    blind = save_random_policy(tmp_path / "blind", "go2")
     assert ev.find_policy(seeing).env.policy_lin_vel
-    assert not ev.find_policy(None, robot="go2").env.policy_lin_vel
+    assert not ev.find_policy(blind).env.policy_lin_vel
+    assert ev.find_policy(None, robot="go2").env.policy_lin_vel  # the shipped Go2 (2026-12-24)
     with pytest.raises(PolicyFileError, match="evaluate it with its run's config"):
         ev._check_policy_env(load_policy(seeing), make_env("go2", EnvConfig()))

@@ -18,7 +18,7 @@ from lovon_jax.train.locomotion import (
     refine_start,
     train_locomotion,
 )
-from lovon_jax.train.presets import locomotion_preset
+from lovon_jax.train.presets import LOCOMOTION_PRESETS, locomotion_preset
 
 from lovon_jax import cli, robots
 from lovon_jax.config import ConfigError, apply_overrides
@@ -142,10 +142,16 @@ def test_presets_fit_the_devices() -> None:
     for name in ("test", "cpu", "gpu", "paper"):
         for robot in ("go2", "b2", "h1_2"):
             locomotion_preset(name, robot).ppo.check(jax.device_count())
-    assert locomotion_preset("gpu", "h1_2").ppo.num_timesteps > locomotion_preset("gpu", "b2").ppo.num_timesteps
-    go2 = locomotion_preset("gpu", "go2")  # the one-command recipe: its end refined
+    h1_2 = locomotion_preset("gpu", "h1_2")  # a biped needs longer
+    assert h1_2.ppo.num_timesteps > LOCOMOTION_PRESETS["gpu"].ppo.num_timesteps
+    go2, b2 = locomotion_preset("gpu", "go2"), locomotion_preset("gpu", "b2")  # one command each
     assert refine_start(go2) * go2.ppo.steps_per_iteration == pytest.approx(374e6, rel=0.01)
-    assert go2.refine.env_config(go2.env).rewards.termination == -100.0
+    assert refine_start(b2) * b2.ppo.steps_per_iteration == pytest.approx(256e6, rel=0.01)
+    for quadruped in (go2, b2):  # the recipes of the 2026-12-24 runs: seeing their velocity
+        assert quadruped.env.policy_lin_vel
+        assert quadruped.refine.env_config(quadruped.env).rewards.termination == -100.0
+    assert not h1_2.env.policy_lin_vel
+    assert not locomotion_preset("cpu", "go2").env.policy_lin_vel
 
 
 def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tmp_path: Path) -> None:
@@ -175,9 +181,10 @@ def test_init_from_a_policy_directory_warms_the_critic_first(cut_and_resumed, tm
 
 def test_init_from_refuses_a_policy_that_does_not_fit(tmp_path: Path) -> None:
     cases = ((robots.robot_dir("b2") / "policy", "a b2 policy, and this run trains go2"),
-             (robots.robot_dir("go2") / "policy", "set ppo.policy_hidden=\\[512, 256, 128\\]"),
+             (save_random_policy(tmp_path / "wide", "go2", hidden_sizes=(32, 32)),
+              "set ppo.policy_hidden=\\[32, 32\\]"),
              (tmp_path, "neither a run with checkpoints/ nor a policy directory"),
-             (save_random_policy(tmp_path / "sees", "go2", hidden_sizes=(16, 16), lin_vel=True),
+             (robots.robot_dir("go2") / "policy",  # the shipped Go2 sees its velocity
               "48 numbers\\), this run's policy 45; set env.policy_lin_vel=true"))  # fmt: skip
     for i, (source, match) in enumerate(cases):
         config = apply_overrides(locomotion_preset("test", "go2"), [f"init_from={source}"])

@@ -244,17 +244,30 @@ LOCOMOTION_PRESETS: dict[str, LocomotionConfig] = {
 }
 # Per robot, on top of a preset. A biped needs longer to learn to balance than a quadruped.
 # The Go2's is the one-command recipe of 2026-12-23 (docs/runs/2026-12-23-gpu-refine-one-run/,
-# run v1): 445.6M steps in 9.2 minutes of training on an H100 (compile included; the whole
-# command 9.8), the last 16 % refined
-# (the dear fall and the command mix that earlier refining runs had needed a second command for).
+# run v1), its last 16 % refined (the dear fall and the command mix that earlier refining runs
+# had needed a second command for), with the policy seeing its velocity since 2026-12-24
+# (docs/runs/2026-12-24-gpu-linvel/): 422.7M steps in 9.1 minutes of training, 0.48 % falls
+# and a linear error of 0.065-0.077 m/s; it is the shipped robots/go2/policy.
 _ROBOT_OVERRIDES = {
     ("gpu", "h1_2"): ("ppo.num_timesteps=250000000",),
     ("gpu", "go2"): (
+        "env.policy_lin_vel=true",
         "env.push_max_speed=0.75", "env.rewards.termination=-10", "env.rewards.tracking_lin_vel=1.5",
         "ppo.entropy_cost=0.005", "ppo.num_minibatches=8", "ppo.num_updates_per_batch=2",
         "ppo.num_timesteps=445000000", "refine.share=0.16", "refine.termination=-100",
         "refine.tracking_ang_vel=1.5", "refine.turn_in_place_prob=0.3", "refine.fast_command_prob=0.3",
         "refine.learning_rate=1e-4", "refine.entropy_cost=0.003",
+    ),
+    # The B2's one-command recipe (docs/runs/2026-12-24-gpu-linvel/): the 2026-12-14 scratch
+    # recipe, the refining's command mix from the start and its last 20 % refined, seeing its
+    # velocity: 285.1M steps in 8.9 minutes, 1.74 % falls (the shipped B2, four commands: 0.75 %).
+    ("gpu", "b2"): (
+        "env.policy_lin_vel=true",
+        "env.push_max_speed=0.75", "env.rewards.termination=-2", "env.rewards.tracking_lin_vel=1.5",
+        "env.fast_command_prob=0.3", "env.turn_in_place_prob=0.3",
+        "ppo.entropy_cost=0.005", "ppo.num_minibatches=8", "ppo.num_updates_per_batch=2",
+        "ppo.num_timesteps=320000000", "refine.share=0.2", "refine.termination=-100",
+        "refine.tracking_ang_vel=1.5", "refine.learning_rate=1e-4", "refine.entropy_cost=0.003",
     ),
 }  # fmt: skip
 # The air time a step must exceed to earn the air-time reward, by the robot's natural swing
