@@ -5,6 +5,8 @@
 # evaluates a copy of the run (its policy, and its config with push_max_speed changed).
 # EVAL_ENV (JSON) replaces env fields in every variant, e.g. to evaluate a run trained on wider
 # payloads with the standard ones: EVAL_ENV='{"added_base_mass_range": [-1.0, 3.0]}'.
+# SEEDS: the push-0.5 eval's seeds (default 0 1 2; the shipped policies' 13 seeds, 3,328
+# episodes: SEEDS="$(seq 0 12)").
 # Usage, with `lovon` on PATH:  bash benchmarks/locomotion_eval.sh RUN NAME [OUT_DIR]
 set -euo pipefail
 RUN=$1; NAME=$2; OUTD=${3:-runs/loco_eval}
@@ -18,7 +20,7 @@ env.update(json.loads(os.environ['EVAL_ENV']))
 if '$P' != 'none': env['push_max_speed']=float('$P')
 json.dump(c, open('$D/config.json','w'))"
 done
-for S in 0 1 2; do
+for S in ${SEEDS:-0 1 2}; do
   lovon eval locomotion "/tmp/$NAME-p0.5" --episodes 256 --seed $S --out "$OUTD/$NAME-p0.5-seed$S" > "$OUTD/$NAME-p0.5-seed$S.log" 2>&1
 done
 lovon eval locomotion "/tmp/$NAME-p1.0" --episodes 256 --out "$OUTD/$NAME-p1.0" > "$OUTD/$NAME-p1.0.log" 2>&1

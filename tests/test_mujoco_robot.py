@@ -86,6 +86,8 @@ def test_observation_layout_and_fall_limits_are_the_envs() -> None:
     assert runtime_layout.LIN_VEL_FIELD == env_layout.LIN_VEL_FIELD
     assert tuple(obs_layout(12, 4, policy_lin_vel=True).policy) == (
         runtime_layout.LIN_VEL_FIELD, *runtime_layout.POLICY_FIELDS)  # fmt: skip
+    for lin_vel in (False, True):
+        assert runtime_layout.layout_fields(lin_vel) == env_layout.policy_fields(lin_vel)
     default = EnvConfig()
     config = mr.MujocoRobotConfig()
     assert config.max_tilt_deg == default.max_tilt_deg

@@ -43,6 +43,11 @@ LIN_VEL_FIELD = "base_lin_vel"
 JOINT_FIELDS = ("joint_pos", "joint_vel", "last_action")
 
 
+def layout_fields(lin_vel: bool) -> tuple[str, ...]:
+    """The fields of a blind policy's observation, or of one that sees its linear velocity."""
+    return ((LIN_VEL_FIELD,) if lin_vel else ()) + POLICY_FIELDS
+
+
 def observation_width(fields: tuple[str, ...], num_joints: int) -> int:
     """How many numbers an observation of ``fields`` holds for ``num_joints`` joints."""
     return sum(num_joints if f in JOINT_FIELDS else 3 for f in fields)
@@ -214,7 +219,7 @@ def load_policy(directory: str | Path) -> LocomotionPolicy:
 def _check_fields(policy: LocomotionPolicy, meta_path: Path) -> None:
     """Raises PolicyFileError unless the observation fields are a known layout of its size."""
     fields = policy.observation_fields
-    if fields not in (POLICY_FIELDS, (LIN_VEL_FIELD, *POLICY_FIELDS)):
+    if fields not in (layout_fields(False), layout_fields(True)):
         raise PolicyFileError(
             f"{meta_path}: observation_fields {list(fields)} is not a layout this lovon-jax "
             f"builds: {list(POLICY_FIELDS)}, optionally after {LIN_VEL_FIELD!r}"
@@ -258,7 +263,7 @@ def save_random_policy(
     """An untrained policy in the real format (LeCun-normal kernels x ``gain``, zero
     biases, identity normaliser): for tests and for timing without a trained one.
     ``lin_vel``: one that observes its linear velocity (``EnvConfig.policy_lin_vel``)."""
-    fields = ((LIN_VEL_FIELD,) if lin_vel else ()) + POLICY_FIELDS
+    fields = layout_fields(lin_vel)
     meta = {**robot_meta(robot), "observation_fields": list(fields)}
     rng = np.random.default_rng(seed)
     nu = len(meta["default_pose"])
