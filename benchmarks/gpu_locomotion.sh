@@ -10,6 +10,8 @@
 # SNAPSHOT_S seconds (default 60) $OUT/loco-ROBOT.tgz is replaced by the run's config, metrics
 # and latest complete checkpoint, which CARRIED resumes from. PRESET (default gpu) and a
 # machine without nvidia-smi let the script be tried on a CPU with the test preset.
+# Room: since 2026-12-24 the tree (27.1 MB) and every wheel of fetch-wheels.sh (38.8 MB) pass the
+# device's 64 MiB; training never imports OpenGL, so pyopengl's wheel (3.2 MB) stays out of .whl.
 set -euo pipefail
 export PYTHONUNBUFFERED=1
 OUT=${OUT:-/tmp/out}

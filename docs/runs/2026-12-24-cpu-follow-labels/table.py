@@ -1,4 +1,4 @@
-import json, os, sys
+import json, os
 rows = []
 for S in ["moving", "moving-physics", "moving-physics-s1", "static", "pushed"]:
     for R in ["rules", "follow"]:
