@@ -1,6 +1,6 @@
 import json, os
 rows = []
-for S in ["moving", "moving-physics", "moving-physics-s1", "static", "pushed"]:
+for S in ["moving", "moving-physics", "moving-physics-s1", "static", "multigoal", "displaced", "pushed"]:
     for R in ["rules", "follow"]:
         p = f"runs/s28/fl/eval-{R}-{S}/results.json"
         if not os.path.exists(p): continue
