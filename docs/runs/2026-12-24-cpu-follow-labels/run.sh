@@ -13,7 +13,7 @@ for R in rules follow; do
   lovon eval navigation --policy $F/lang-$R --kinematic --scenario moving --episodes 100 --seed 0 --out $F/eval-$R-moving
   lovon eval navigation --policy $F/lang-$R --scenario moving --episodes 100 --seed 0 --out $F/eval-$R-moving-physics
   lovon eval navigation --policy $F/lang-$R --scenario moving --episodes 100 --seed 1 --out $F/eval-$R-moving-physics-s1
-  for S in static pushed; do
+  for S in static multigoal displaced pushed; do
     lovon eval navigation --policy $F/lang-$R --kinematic --scenario $S --episodes 100 --seed 0 --out $F/eval-$R-$S
   done
 done
