@@ -7,6 +7,8 @@
 # payloads with the standard ones: EVAL_ENV='{"added_base_mass_range": [-1.0, 3.0]}'.
 # SEEDS: the push-0.5 eval's seeds (default 0 1 2; the shipped policies' 13 seeds, 3,328
 # episodes: SEEDS="$(seq 0 12)").
+# Each eval leaves OUT_DIR/RESULT/ and its RESULT.json and RESULT.md beside it, the flat files
+# that the records keep and pooled_falls.py pools (copied by hand before 2026-12-24).
 # Usage, with `lovon` on PATH:  bash benchmarks/locomotion_eval.sh RUN NAME [OUT_DIR]
 set -euo pipefail
 RUN=$1; NAME=$2; OUTD=${3:-runs/loco_eval}
@@ -20,8 +22,13 @@ env.update(json.loads(os.environ['EVAL_ENV']))
 if '$P' != 'none': env['push_max_speed']=float('$P')
 json.dump(c, open('$D/config.json','w'))"
 done
+evaluate() {  # evaluate RESULT ARGS...: OUT_DIR/RESULT/ and, for the records and pooled_falls.py,
+  # its figures beside it as RESULT.json and RESULT.md
+  lovon eval locomotion "${@:2}" --out "$OUTD/$1" > "$OUTD/$1.log" 2>&1
+  cp "$OUTD/$1/locomotion_eval.json" "$OUTD/$1.json" && cp "$OUTD/$1/report.md" "$OUTD/$1.md"
+}
 for S in ${SEEDS:-0 1 2}; do
-  lovon eval locomotion "/tmp/$NAME-p0.5" --episodes 256 --seed $S --out "$OUTD/$NAME-p0.5-seed$S" > "$OUTD/$NAME-p0.5-seed$S.log" 2>&1
+  evaluate "$NAME-p0.5-seed$S" "/tmp/$NAME-p0.5" --episodes 256 --seed $S
 done
-lovon eval locomotion "/tmp/$NAME-p1.0" --episodes 256 --out "$OUTD/$NAME-p1.0" > "$OUTD/$NAME-p1.0.log" 2>&1
-lovon eval locomotion "/tmp/$NAME-pnone" --episodes 128 --set pushes=false --out "$OUTD/$NAME-nopush" > "$OUTD/$NAME-nopush.log" 2>&1
+evaluate "$NAME-p1.0" "/tmp/$NAME-p1.0" --episodes 256
+evaluate "$NAME-nopush" "/tmp/$NAME-pnone" --episodes 128 --set pushes=false

@@ -3,7 +3,8 @@
 # under the locomotion eval protocol with the 13 seeds of the quadrupeds' evals (3,328 pushed
 # episodes). The run directory is the policy beside its training run's config
 # (../2026-12-12-h100-locomotion-2/h1_2/config.json), whose env (payloads -1 to 3 kg) is the
-# protocol's. On the 2-core CPU: 27 min 35 s. Then, from this folder:
+# protocol's. On the 2-core CPU: 27 min 35 s. Its flat NAME.json / NAME.md files, copied by hand
+# into eval/ then, now come from the protocol itself. Then, from this folder:
 #   python ../2026-12-18-cpu-go2-continue/pooled_falls.py eval h1_2-shipped 0 12 > eval/pooled.txt
 cd /work/main; export PATH=/work/venv/bin:$PATH
 R=runs/s28/h1_2-shipped; mkdir -p $R
