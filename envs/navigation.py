@@ -13,9 +13,10 @@ command, through a first-order lag (kinematic mode: no legs) or through the froz
 locomotion policy at 50 Hz on MJX (physics mode, :mod:`envs.navigation_physics`);
 the simulated camera (:mod:`envs.camera`) sees the scene from the pose of the
 step before (one frame of latency), through the blur gate and the smoother; the
-next observation holds the L2MM's inputs, and ``state.teacher`` the rules' labels
-for it (:func:`lovon_jax.rules.apply_rules`, the dataset's labels; or, with
-``NavConfig.teacher="follow"``, :func:`follow_teacher_labels`) for imitation.
+next observation holds the L2MM's inputs, and ``state.teacher`` the teacher's labels
+for it for imitation (:func:`lovon_jax.rules.apply_rules`; or, with
+``NavConfig.teacher="follow"``, :func:`follow_teacher_labels` for the followed classes;
+the fine-tune imitates the teacher of its L2MM's dataset).
 
 Walls and furniture are solid for the base's footprint circle in both modes: a
 step that would enter one keeps only its part along the surface it meets (the base
@@ -34,7 +35,7 @@ raises on them.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import jax
@@ -45,6 +46,7 @@ from flax import struct
 from lovon_jax import executor as ex
 from lovon_jax import robots, rules
 from lovon_jax.config import ConfigError
+from lovon_jax.vocab import load_vocabulary
 
 from . import camera as cam
 from .navigation_rollout import make_rollout
@@ -115,8 +117,12 @@ class NavConfig:
         camera: the simulated detector.
         rewards: reward scales.
         teacher: the labels ``state.teacher`` holds, which the fine-tune imitates:
-            ``rules`` (LOVON's, the dataset's labels) or ``follow`` (the rules with the
-            four departures that keep a walking person in view, ``follow_teacher_labels``).
+            ``pretrained`` (the teacher that labelled the L2MM's pretraining data,
+            ``generator.teacher``: the fine-tune resolves it; an env made on its own
+            uses the rules), ``rules`` (LOVON's) or ``follow`` (the rules with the four
+            departures that keep a walking person in view, ``follow_teacher_labels``,
+            where the instruction names one of ``followed_classes``).
+        followed_classes: the classes the follow teacher keeps in view.
     """
 
     kinematic: bool = True
@@ -132,7 +138,8 @@ class NavConfig:
     executor: ex.ExecutorConfig = dataclasses.field(default_factory=ex.ExecutorConfig)
     camera: cam.CameraConfig = dataclasses.field(default_factory=cam.CameraConfig)
     rewards: NavRewardConfig = dataclasses.field(default_factory=NavRewardConfig)
-    teacher: str = "rules"
+    teacher: str = "pretrained"
+    followed_classes: tuple[str, ...] = ("person",)
 
     def __post_init__(self):
         if self.teacher not in TEACHERS:
@@ -218,40 +225,18 @@ def target_seen(obs: dict[str, jax.Array]) -> jax.Array:
     return (obs["detected_class"] == obs["target_class"]) & (obs["conf"] >= rules.MIN_CONFIDENCE_C)
 
 
-FOLLOW_SEARCH_YAW_RATE = 0.6  # rad/s: twice the rules' search turn
+FOLLOW_SEARCH_YAW_RATE = rules.FOLLOW_SEARCH_YAW_RATE
+TEACHERS = ("pretrained",) + rules.TEACHERS
 
 
-def follow_teacher_labels(obs: dict[str, jax.Array]) -> rules.RuleLabels:
-    """The rules' labels with four departures that keep a walking person in view
-    (docs/navigation.md, "What an SR of 0.95 takes"; each a function of the L2MM's inputs):
-
-    * side memory: while running with the target in view, the search state names the box's
-      side (``had_searching_1`` right of centre, so rule 3's search turns right), so a loss
-      searches where the target went rather than alternating;
-    * a search that sees the target off-centre turns towards it (rule 7 keeps its way);
-    * searches turn at ``FOLLOW_SEARCH_YAW_RATE``;
-    * in ``success`` with the target in view, the running centring turn (the rules stand).
-    """
-    labels = teacher_labels(obs)
-    mission, search = labels.mission_state, labels.search_state
-    seen = target_seen(obs)
-    right = obs["cx"] > rules.CENTRE_C
-    side = jnp.where(right, rules.HAD_SEARCHING_1, rules.HAD_SEARCHING_0)
-    search = jnp.where((mission == rules.RUNNING) & seen, side, search)
-    searching = (mission == rules.SEARCHING_1) | (mission == rules.SEARCHING_0)
-    towards = searching & seen & obs["same"]
-    mission = jnp.where(towards, jnp.where(right, rules.SEARCHING_0, rules.SEARCHING_1), mission)
-    search = jnp.where(towards, jnp.where(right, rules.HAD_SEARCHING_0, rules.HAD_SEARCHING_1), search)
-    m_in = obs["mission_in"]
-    wz = labels.motion[..., 2]
-    wz = jnp.where((m_in == rules.SEARCHING_1) | (m_in == rules.SEARCHING_0),
-                   wz * (FOLLOW_SEARCH_YAW_RATE / rules.SEARCH_YAW_RATE), wz)  # fmt: skip
-    wz = jnp.where((m_in == rules.SUCCESS) & seen, rules.centring_turn(obs["cx"], jnp), wz)
-    return labels._replace(motion=labels.motion.at[..., 2].set(wz), mission_state=mission.astype(jnp.int32),
-                           search_state=search.astype(jnp.int32))  # fmt: skip
-
-
-TEACHERS: dict[str, Callable[[dict], rules.RuleLabels]] = {"rules": teacher_labels, "follow": follow_teacher_labels}
+def follow_teacher_labels(obs: dict[str, jax.Array], followed: Any = True) -> rules.RuleLabels:
+    """The follow teacher's labels: the rules with the four departures of
+    :func:`lovon_jax.rules.follow_departures` that keep a walking person in view
+    (docs/navigation.md, "What an SR of 0.95 takes"), where ``followed`` ([...] bool:
+    the instruction names a class that walks; default everywhere)."""
+    return rules.follow_departures(
+        teacher_labels(obs), followed=jnp.asarray(followed, bool), seen=target_seen(obs), same=obs["same"],
+        cx_c=obs["cx"], mission_in=obs["mission_in"], xp=jnp)  # fmt: skip
 
 
 def running_speed_offset(vx, obs: dict[str, jax.Array]):
@@ -300,7 +285,8 @@ def _tree_where(condition, a, b):
 class NavEnv:
     """Closed-loop navigation for one robot; ``reset`` and ``step`` are pure."""
 
-    def __init__(self, robot: str, config: NavConfig, locomotion_policy_dir=None, num_classes: int = 80):
+    def __init__(self, robot: str, config: NavConfig, locomotion_policy_dir=None,
+                 class_names: Sequence[str] | None = None):  # fmt: skip
         self.robot = robot
         self.config = config
         self.spec = robots.load_spec(robot)
@@ -308,8 +294,12 @@ class NavEnv:
         self.radius = ROBOT_RADIUS[robot]
         self.command_low = np.asarray(self.spec.command_low, np.float32)
         self.command_high = np.asarray(self.spec.command_high, np.float32)
-        self.num_classes = num_classes  # the detector's classes (the vocabulary's), for the smoother's vote
-        self._teacher = TEACHERS[config.teacher]
+        class_names = tuple(class_names or load_vocabulary().class_names)
+        self.num_classes = len(class_names)  # the detector's classes (the vocabulary's), for the smoother's vote
+        self._teacher = teacher_labels
+        if config.teacher == "follow":
+            followed = jnp.asarray(np.isin(class_names, _known_classes(config.followed_classes, class_names)))
+            self._teacher = lambda obs: follow_teacher_labels(obs, followed[obs["target_class"]])
         self.physics = None
         if not config.kinematic:
             from .navigation_physics import PhysicsBase
@@ -557,8 +547,16 @@ class NavEnv:
         return stats, reward
 
 
+def _known_classes(names: Sequence[str], class_names: Sequence[str]) -> tuple[str, ...]:
+    unknown = [n for n in names if n not in class_names]
+    if unknown:
+        raise ConfigError(f"nav.followed_classes: {', '.join(map(repr, unknown))} not among the vocabulary's "
+                          f"classes ({', '.join(class_names[:8])}, ...)")  # fmt: skip
+    return tuple(names)
+
+
 def make_nav_env(robot: str, config: NavConfig | None = None, locomotion_policy_dir=None,
-                 num_classes: int = 80) -> NavEnv:  # fmt: skip
+                 class_names: Sequence[str] | None = None) -> NavEnv:  # fmt: skip
     """The navigation env of a robot.
 
     Args:
@@ -567,13 +565,13 @@ def make_nav_env(robot: str, config: NavConfig | None = None, locomotion_policy_
         locomotion_policy_dir: physics mode: the frozen locomotion policy
             (``policy.json`` + ``policy.safetensors``); None: the one shipped at
             ``robots/<robot>/policy``.
-        num_classes: the number of detection classes (the vocabulary's; 80 COCO).
+        class_names: the detector's classes (the vocabulary's; default the shipped 80 COCO).
 
     Raises:
         lovon_jax.robots.UnknownRobotError: an unknown robot.
         FileNotFoundError / PolicyFileError: physics mode without a usable policy.
     """
-    return NavEnv(robot, config or NavConfig(), locomotion_policy_dir, num_classes)
+    return NavEnv(robot, config or NavConfig(), locomotion_policy_dir, class_names)
 
 
 def episode_success(state: NavState) -> Any:

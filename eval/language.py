@@ -30,10 +30,11 @@ BOUNDARY_SAMPLES = 10_000
 WORST_CLASSES = 5
 
 
-def heldout_samples(run: LanguageRun) -> TokenizedSamples:
+def heldout_samples(run: LanguageRun, teacher: str | None = None) -> TokenizedSamples:
+    """The synthetic held-out set, labelled by the run's teacher (or ``teacher``)."""
     data = run.config.data
-    columns = dataset.generate(run.vocab, data.heldout_samples, data.heldout_seed,
-                               "heldout", data.generator)  # fmt: skip
+    options = dataclasses.replace(data.generator, teacher=teacher or data.generator.teacher)
+    columns = dataset.generate(run.vocab, data.heldout_samples, data.heldout_seed, "heldout", options)
     return from_columns(columns, run.vocab, run.tokenizer)
 
 
@@ -149,6 +150,10 @@ def markdown_report(results: dict) -> str:
         "| --- | --- |",
         *[f"| {name} | {value} |" for name, value in rows],
         "",
+        *([f"On the rules' labels ({results['heldout_rules']['samples']} samples drawn alike; this run's "
+           f"teacher departs from them): mission state {results['heldout_rules']['mission_state_accuracy']:.4%}, "
+           f"search state {results['heldout_rules']['search_state_accuracy']:.4%}.", ""]
+          if "heldout_rules" in results else []),
         "State accuracy by the rule that labels the sample:",
         "",
         "| rule | samples | mission state | search state |",
@@ -194,6 +199,10 @@ def evaluate_language(run_path: str | Path, out: str | Path | None = None,
         "tracking": tracking_metrics(predict_arrays(predict, run.params, tracking.arrays(), batch_size)),
         "boundary": boundary_metrics(boundary_outputs, boundary, run.vocab),
     }  # fmt: skip
+    if run.config.data.generator.teacher != "rules":  # the paper's measure too: the rules' labels
+        rules_heldout = heldout_samples(run, "rules")
+        results["heldout_rules"] = language_metrics(
+            predict_arrays(predict, run.params, rules_heldout.arrays(), batch_size), rules_heldout)
     out = Path(out) if out is not None else run.path / "report"
     out.mkdir(parents=True, exist_ok=True)
     (out / "language_eval.json").write_text(json.dumps(results, indent=2))

@@ -134,7 +134,7 @@ def run_episodes(choice: PolicyChoice, robot: str, split: str, scenario: str, ep
     if config.max_episode_s is not None:
         seconds = min(seconds, config.max_episode_s)
     nav_config = nav.NavConfig(kinematic=kinematic, episode_length_s=seconds)
-    env = nav.make_nav_env(robot, nav_config, locomotion_policy, len(choice.vocab.classes))
+    env = nav.make_nav_env(robot, nav_config, locomotion_policy, choice.vocab.class_names)
     steps = nav_config.episode_steps
     rollout = nav.make_rollout(env, choice.policy(), steps, record=True)
     keys = jax.random.split(jax.random.PRNGKey(seed), episodes)

@@ -44,6 +44,7 @@ from typing import Iterator
 import numpy as np
 
 from lovon_jax import rules, text
+from lovon_jax.config import ConfigError
 from lovon_jax.vocab import Vocabulary
 
 FORMAT_NAME = "lovon-instructions"
@@ -82,6 +83,14 @@ class GeneratorOptions:
         full_extent_prob: probability that w (and, drawn apart, h) is 1.00: the
             object fills the image along that axis.
         balance: balance by rejection (off: the raw draws).
+        teacher: who labels: ``rules`` (LOVON's) or ``follow`` (the rules with
+            :func:`lovon_jax.rules.follow_departures` where the current instruction
+            names one of ``followed_classes``).
+        followed_classes: the classes that walk, whose targets the follow teacher
+            keeps in view (names of the vocabulary's classes).
+        followed_prob: probability that an instruction names one of
+            ``followed_classes`` (else every class alike): a person is 1 of 80 COCO
+            classes, too few samples for a small L2MM to learn its departures.
     """
 
     same_prob: float = 2 / 3
@@ -97,6 +106,15 @@ class GeneratorOptions:
     boundary_width: float = 0.1
     full_extent_prob: float = 0.0
     balance: bool = True
+    teacher: str = "rules"
+    followed_classes: tuple[str, ...] = ("person",)
+    followed_prob: float = 0.0
+
+    def __post_init__(self):
+        if self.teacher not in rules.TEACHERS:
+            raise ConfigError(f"generator.teacher: unknown teacher {self.teacher!r}; choose one of {', '.join(rules.TEACHERS)}")
+        if not 0.0 <= self.followed_prob <= 1.0:
+            raise ConfigError(f"generator.followed_prob must be in [0, 1], got {self.followed_prob}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,11 +169,24 @@ class VocabArrays:
         self.phrase_class = np.array([c for c, _ in vocab.phrases], np.int16)
         self.w_threshold_c = rules.to_centi([c.w_threshold for c in vocab.classes])
         self.h_threshold_c = rules.to_centi([c.h_threshold for c in vocab.classes])
+        self.class_names = vocab.class_names
+
+    def class_ids(self, names) -> np.ndarray:
+        """The indices of class ``names``; an unknown name is a DatasetError naming the classes."""
+        unknown = [n for n in names if n not in self.class_names]
+        if unknown:
+            raise DatasetError(f"followed_classes: {', '.join(map(repr, unknown))} not among the vocabulary's "
+                               f"classes ({', '.join(self.class_names[:8])}, ...); set generator.followed_classes")  # fmt: skip
+        return np.array([self.class_names.index(n) for n in names], np.int64)
 
 
 def _draw_instructions(rng, n, template_pool, arrays: VocabArrays, options):
     template = template_pool[rng.integers(0, len(template_pool), n)]
     target = rng.integers(0, arrays.num_classes, n)
+    if options.followed_prob > 0.0:  # at 0 nothing is drawn: the reference's draws stay
+        followed = arrays.class_ids(options.followed_classes)
+        pick = rng.random(n) < options.followed_prob
+        target = np.where(pick, followed[rng.integers(0, len(followed), n)], target)
     phrase = arrays.phrase_start[target] + np.floor(
         rng.random(n) * arrays.phrase_count[target]
     ).astype(np.int64)
@@ -191,7 +222,7 @@ def draw_candidates(
     arrays: VocabArrays,
     options: GeneratorOptions,
 ) -> Columns:
-    """Draws and labels ``n`` raw samples (before balancing)."""
+    """Draws and labels (by ``options.teacher``) ``n`` raw samples (before balancing)."""
     t1, p1, s1 = _draw_instructions(rng, n, template_pool, arrays, options)
     t0, p0, s0 = _draw_instructions(rng, n, template_pool, arrays, options)
     copy = rng.random(n) < options.same_prob
@@ -225,6 +256,11 @@ def draw_candidates(
         mission_in=mission_in,
         search_in=search_in,
     )
+    if options.teacher == "follow":
+        seen = detected & ~distractor & (conf_c >= rules.MIN_CONFIDENCE_C)
+        labels = rules.follow_departures(
+            labels, followed=np.isin(target, arrays.class_ids(options.followed_classes)), seen=seen,
+            same=same, cx_c=cx_c, mission_in=mission_in)  # fmt: skip
     values = dict(
         template_0=t0, phrase_0=p0, speed_0=s0, template_1=t1, phrase_1=p1,
         speed_1=s1, detected_class=detected_class, conf=conf_c, cx=cx_c, cy=cy_c,

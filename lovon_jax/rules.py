@@ -25,6 +25,8 @@ CENTRE_C = 50  # the image centre, 0.50
 OFF_CENTRE_C = 25  # |cx - 0.5| > 0.25 keeps a search turning
 SEARCH_YAW_RATE = 0.3  # rad/s while searching
 CENTRING_GAIN = 2.0  # wz = -gain * (cx - 0.5) while running
+FOLLOW_SEARCH_YAW_RATE = 0.6  # rad/s: the follow teacher's search turn, twice the rules'
+TEACHERS = ("rules", "follow")  # who labels: LOVON's rules, or the rules with follow_departures
 
 
 class RuleLabels(NamedTuple):
@@ -142,6 +144,41 @@ def apply_rules(
         search_state=search_out,
         rule=rule,
     )
+
+
+def follow_departures(labels: RuleLabels, *, followed, seen, same, cx_c, mission_in, xp=np) -> RuleLabels:
+    """The follow teacher: the rules' labels with four departures that keep a walking
+    target in view, where ``followed`` (the instruction names a class that walks, a
+    person). Each is a function of the L2MM's inputs (docs/navigation.md, "What an SR of
+    0.95 takes"; applied to every target they cost the fixed ones, docs/finetune.md):
+
+    * side memory: while running with the target in view, the search state names the box's
+      side (``had_searching_1`` right of centre, so rule 3's search turns right), so a loss
+      searches where the target went rather than alternating;
+    * a search that sees the target off-centre turns towards it (rule 7 keeps its way);
+    * searches turn at ``FOLLOW_SEARCH_YAW_RATE``;
+    * in ``success`` with the target in view, the running centring turn (the rules stand).
+
+    Args:
+        labels: :func:`apply_rules`' labels of these inputs.
+        followed: [...] bool, where the departures apply.
+        seen: [...] bool, the target detected with a confidence the rules count.
+        same, cx_c, mission_in: as for :func:`apply_rules`.
+    """
+    mission, search = labels.mission_state, labels.search_state
+    right = cx_c > CENTRE_C
+    side = xp.where(right, HAD_SEARCHING_1, HAD_SEARCHING_0)
+    search = xp.where(followed & (mission == RUNNING) & seen, side, search)
+    towards = followed & ((mission == SEARCHING_1) | (mission == SEARCHING_0)) & seen & same
+    mission = xp.where(towards, xp.where(right, SEARCHING_0, SEARCHING_1), mission)
+    search = xp.where(towards, xp.where(right, HAD_SEARCHING_0, HAD_SEARCHING_1), search)
+    wz = labels.motion[..., 2]
+    searching_in = (mission_in == SEARCHING_1) | (mission_in == SEARCHING_0)
+    wz = xp.where(followed & searching_in, wz * (FOLLOW_SEARCH_YAW_RATE / SEARCH_YAW_RATE), wz)
+    wz = xp.where(followed & (mission_in == SUCCESS) & seen, centring_turn(cx_c, xp), wz)
+    motion = xp.concatenate([labels.motion[..., :2], wz[..., None].astype(labels.motion.dtype)], axis=-1)
+    return labels._replace(motion=motion, mission_state=xp.asarray(mission).astype(xp.int32),
+                           search_state=xp.asarray(search).astype(xp.int32))  # fmt: skip
 
 
 def _first_match(rules, mission_in, search_in, xp):

@@ -87,7 +87,12 @@ def test_eval_language_writes_json_and_markdown(capsys, language_run: Path, tmp_
     worst = [w["mission_state_accuracy"] for w in boundary["worst_classes"]]
     assert boundary["samples"] == 10_000 and len(worst) == 5 and worst == sorted(worst)
     assert worst[0] <= boundary["mission_state_accuracy"] <= 1.0
-    assert (tmp_path / "language_eval.md").read_text().startswith("# Language stage")
+    report = (tmp_path / "language_eval.md").read_text()
+    assert report.startswith("# Language stage")
+    # the test preset's teacher is the follow teacher for a person: the rules' labels are scored too
+    rules_heldout = results["heldout_rules"]
+    assert rules_heldout["samples"] == results["heldout"]["samples"] and "On the rules' labels" in report
+    assert 0.0 <= rules_heldout["mission_state_accuracy"] <= 1.0
 
 
 def test_predict_instruction(capsys, language_run: Path) -> None:

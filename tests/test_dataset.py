@@ -688,3 +688,44 @@ def test_boundary_boxes_sit_at_the_thresholds():
         values = getattr(columns, size)[detected]
         near = np.abs(values - thresholds[target][detected]) <= 10
         assert (near | (values == 100)).all(), size
+
+
+def test_the_follow_teacher_labels_followed_targets_and_leaves_the_rest_to_the_rules():
+    import jax.numpy as jnp
+
+    from lovon_jax.envs.navigation import follow_teacher_labels
+
+    options = GeneratorOptions(balance=False, followed_prob=0.3)
+    plain = dataset.generate(VOCAB, 20000, seed=13, options=options)
+    follow = dataset.generate(VOCAB, 20000, seed=13, options=dataclasses.replace(options, teacher="follow"))
+    for field in set(dataset._FIELDS) - {"mission_out", "search_out", "motion"}:  # the same draws
+        np.testing.assert_array_equal(getattr(plain, field), getattr(follow, field))
+    target = phrase_class(VOCAB)[follow.phrase_1]
+    person = target == VOCAB.class_names.index("person")
+    assert 0.25 < person.mean() < 0.35  # 0.3 drawn, plus a person among the uniform draws
+    assert_labels_match_rules(follow.select(~person), VOCAB)
+    assert_labels_match_rules(plain, VOCAB)
+    # on a person the env's follow teacher (JAX) on the same inputs: the one teacher, two namespaces
+    arrays = dataset.VocabArrays(VOCAB)
+    same = np.array([a == b for a, b in zip(instruction_texts(follow, VOCAB, 0), instruction_texts(follow, VOCAB, 1))])
+    obs = {"same": same, "detected_class": follow.detected_class, "target_class": target, "conf": follow.conf,
+           "cx": follow.cx, "w": follow.w, "h": follow.h, "w_threshold_c": arrays.w_threshold_c[target],
+           "h_threshold_c": arrays.h_threshold_c[target], "speed_c": follow.speed_1,
+           "mission_in": follow.mission_in, "search_in": follow.search_in}  # fmt: skip
+    expected = follow_teacher_labels({k: jnp.asarray(v if k == "same" else np.asarray(v).astype(np.int32))
+                                      for k, v in obs.items()})  # fmt: skip
+    np.testing.assert_array_equal(follow.mission_out[person], np.asarray(expected.mission_state)[person])
+    np.testing.assert_array_equal(follow.search_out[person], np.asarray(expected.search_state)[person])
+    np.testing.assert_allclose(follow.motion[person], np.asarray(expected.motion)[person], atol=1e-6)
+    assert np.mean(follow.search_out[person] != plain.search_out[person]) > 0.05  # the departures are there
+
+
+def test_bad_teacher_options_are_clear_errors():
+    from lovon_jax.config import ConfigError
+
+    with pytest.raises(ConfigError, match="unknown teacher 'oracle'; choose one of rules, follow"):
+        GeneratorOptions(teacher="oracle")
+    with pytest.raises(ConfigError, match=r"followed_prob must be in \[0, 1\]"):
+        GeneratorOptions(followed_prob=1.5)
+    with pytest.raises(DatasetError, match="'unicorn' not among the vocabulary's classes"):
+        dataset.generate(VOCAB, 100, seed=0, options=GeneratorOptions(teacher="follow", followed_classes=("unicorn",)))

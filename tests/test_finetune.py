@@ -293,3 +293,19 @@ def test_a_run_fine_tuned_from_a_bundle_records_its_language_config(tmp_path: Pa
     assert record["stage"] == "language"
     assert from_dict(LanguageConfig, record["config"]) == language.config
     assert json.loads((tmp_path / "vocab.json").read_text()) == json.loads((bundle / "vocab.json").read_text())
+
+
+def test_the_fine_tune_imitates_the_teacher_its_l2mm_was_pretrained_on() -> None:
+    from types import SimpleNamespace
+
+    from lovon_jax.envs.navigation import NavConfig
+    from lovon_jax.train.finetune import imitated_teacher
+    from lovon_jax.train.presets import language_preset
+
+    def pretrained_on(preset: str) -> SimpleNamespace:
+        return SimpleNamespace(config=language_preset(preset))
+
+    follow = imitated_teacher(NavConfig(), pretrained_on("cpu"))  # the cpu preset: the follow teacher for a person
+    assert (follow.teacher, follow.followed_classes) == ("follow", ("person",))
+    assert imitated_teacher(NavConfig(), pretrained_on("paper")).teacher == "rules"
+    assert imitated_teacher(NavConfig(teacher="rules"), pretrained_on("cpu")).teacher == "rules"  # set: kept

@@ -207,15 +207,23 @@ def test_the_follow_teacher_departs_from_the_rules_only_where_documented() -> No
 
 def test_the_env_labels_with_the_configured_teacher(kinematic) -> None:
     _env, batch, _, _ = kinematic
-    follow = nav.make_nav_env("go2", nav.NavConfig(teacher="follow"))
-    state = follow.reset(_single(batch), jax.random.PRNGKey(0))
+    scene = _single(batch)
+    target = VOCAB.class_names[int(scene.query_class[0])]
+    other = next(c for c in VOCAB.class_names if c != target)
     searching = nav.NavAction(jnp.zeros(3), jnp.int32(rules.SEARCHING_1), jnp.int32(rules.HAD_SEARCHING_1))
-    stepped = jax.jit(follow.step)(state, searching)
-    expected = nav.follow_teacher_labels(stepped.obs)
-    np.testing.assert_allclose(stepped.teacher.motion, expected.motion)
-    assert float(stepped.teacher.motion[2]) == pytest.approx(nav.FOLLOW_SEARCH_YAW_RATE)  # still searching, unseen
+    teachers = {}
+    for followed in (target, other):  # the departures apply where the instruction names a followed class
+        env = nav.make_nav_env("go2", nav.NavConfig(teacher="follow", followed_classes=(followed,)))
+        stepped = jax.jit(env.step)(env.reset(scene, jax.random.PRNGKey(0)), searching)
+        teachers[followed] = stepped.teacher
+    np.testing.assert_allclose(teachers[target].motion, nav.follow_teacher_labels(stepped.obs).motion)
+    assert float(teachers[target].motion[2]) == pytest.approx(nav.FOLLOW_SEARCH_YAW_RATE)  # still searching, unseen
+    np.testing.assert_allclose(teachers[other].motion, nav.teacher_labels(stepped.obs).motion)
+    assert float(teachers[other].motion[2]) == pytest.approx(rules.SEARCH_YAW_RATE)
     with pytest.raises(ConfigError, match="unknown teacher 'oracle'"):
         nav.NavConfig(teacher="oracle")
+    with pytest.raises(ConfigError, match="'unicorn' not among the vocabulary's classes"):
+        nav.make_nav_env("go2", nav.NavConfig(teacher="follow", followed_classes=("unicorn",)))
 
 
 def test_the_physics_base_gives_a_walking_policy_the_observations_it_was_trained_on(tmp_path) -> None:

@@ -1,4 +1,5 @@
-"""Fine-tuning the L2MM in closed loop: reinforcement plus imitation of the rule teacher.
+"""Fine-tuning the L2MM in closed loop: reinforcement plus imitation of its teacher (the one
+that labelled its pretraining data, ``generator.teacher``, unless ``nav.teacher`` says otherwise).
 
 ``train_navigation(config, from_run, robot, out)`` starts from a pretrained L2MM
 (a language run, or a pipeline RUN_DIR holding one), rolls it out in vectorised
@@ -36,6 +37,7 @@ policy) from its own disk.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import shutil
@@ -53,6 +55,7 @@ from flax import struct
 from lovon_jax.envs import scenes as scenes_lib
 from lovon_jax.envs.navigation import (
     NavAction,
+    NavConfig,
     NavEnv,
     NavState,
     episode_success,
@@ -369,6 +372,16 @@ def _write_best_record(out: Path, record: dict) -> None:
     tmp.replace(out / "best.json")
 
 
+def imitated_teacher(nav_config: NavConfig, language: LanguageRun) -> NavConfig:
+    """The env's config with ``teacher="pretrained"`` resolved to the teacher that labelled
+    the L2MM's pretraining data (``generator.teacher``), so the fine-tune imitates on the
+    states it visits what it learnt on the synthetic ones."""
+    if nav_config.teacher != "pretrained":
+        return nav_config
+    generator = language.config.data.generator
+    return dataclasses.replace(nav_config, teacher=generator.teacher, followed_classes=generator.followed_classes)
+
+
 def _claim(out: Path, robot: str, config: NavigationConfig, language: LanguageRun) -> None:
     record = {"stage": "navigation", "robot": robot, "language_run": str(language.path.absolute()),
               "config": config_lib.to_dict(config)}  # fmt: skip
@@ -422,8 +435,8 @@ def train_navigation(
     out = Path(out)
     log = _printer(progress)
     language = load_language_run(from_run)
-    env = make_nav_env(robot, config.nav, locomotion_policy_dir,  # an unknown robot fails here
-                       len(language.vocab.classes))  # fmt: skip
+    env = make_nav_env(robot, imitated_teacher(config.nav, language), locomotion_policy_dir,  # an unknown robot fails here
+                       language.vocab.class_names)  # fmt: skip
     distributed.run_on_primary(lambda: _claim(out, robot, config, language))
     mesh = make_mesh(devices)
     config.ppo.check(mesh.devices.size)

@@ -116,9 +116,16 @@ def check_compute_dtype(name: str) -> None:
 _TINY_L2MM = dataclasses.replace(SIZES["tiny"], max_len=64)
 CPU_L2MM = TransformerConfig(d_model=64, num_layers=2, num_heads=4, d_ff=256, dropout=0.0)
 
+# The test, cpu and gpu presets label a person target with the follow teacher (the rules with
+# lovon_jax.rules.follow_departures) and name a person in one instruction in ten: with legs on
+# held-out moving scenes the cpu preset's SR rose from 0.59 / 0.74 to 0.86 / 0.95 (two seeds)
+# with the fixed targets' success unchanged (docs/finetune.md, 2026-12-24). The paper preset
+# keeps the paper's rules everywhere.
+FOLLOW_PERSON = dataclasses.replace(LanguageDataConfig().generator, teacher="follow", followed_prob=0.1)
+
 LANGUAGE_PRESETS: dict[str, LanguageConfig] = {
     "test": LanguageConfig(
-        data=LanguageDataConfig(num_samples=4_000, heldout_samples=1_000),
+        data=LanguageDataConfig(num_samples=4_000, heldout_samples=1_000, generator=FOLLOW_PERSON),
         l2mm=_TINY_L2MM,
         ioe=SIZES["tiny"],
         optim=OptimConfig(learning_rate=3e-3, batch_size=128, epochs=2),
@@ -126,13 +133,14 @@ LANGUAGE_PRESETS: dict[str, LanguageConfig] = {
         eval_batch_size=1024,
     ),
     "cpu": LanguageConfig(
-        data=LanguageDataConfig(num_samples=150_000, heldout_samples=10_000),
+        data=LanguageDataConfig(num_samples=150_000, heldout_samples=10_000, generator=FOLLOW_PERSON),
         l2mm=CPU_L2MM,
         ioe=TransformerConfig(d_model=32, num_layers=2, num_heads=4, d_ff=128, dropout=0.0, max_len=32),
         optim=OptimConfig(learning_rate=2e-3, batch_size=256, epochs=3),
         steps_per_call=20,
     ),
     "gpu": LanguageConfig(
+        data=LanguageDataConfig(generator=FOLLOW_PERSON),
         optim=OptimConfig(learning_rate=5e-4),
         steps_per_call=200,
     ),

@@ -226,8 +226,8 @@ def prepare_data(config: LanguageConfig, out: Path, data_path: str | None, progr
             vocab = load_vocabulary(config.classes)
             columns = dataset.generate(vocab, config.data.num_samples, config.data.seed,
                                        "train", config.data.generator, progress)  # fmt: skip
-            dataset.write_columns(columns, data_path, vocab,
-                                  {"seed": config.data.seed, "split": "train"})  # fmt: skip
+            dataset.write_columns(columns, data_path, vocab, {"seed": config.data.seed, "split": "train",
+                                                               "options": vars(config.data.generator)})  # fmt: skip
     vocab = load_vocabulary(config.classes) if Path(data_path).suffix == ".jsonl" else None
     return load_samples(data_path, vocab)
 
