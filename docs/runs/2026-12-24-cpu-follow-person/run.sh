@@ -12,3 +12,14 @@ lovon eval navigation --policy $F/lang-$R --scenario moving --episodes 100 --see
 for S in multigoal displaced moving static pushed; do
   lovon eval navigation --policy $F/lang-$R --kinematic --scenario $S --episodes 100 --seed 0 --out $F/eval-$R-$S
 done
+# Then the preset as it now is (train/presets.py: generator.teacher=follow, followed_prob=0.1),
+# drawn and labelled inside `lovon train language`, and the same evals:
+F=runs/s29/fp2; R=cpu
+lovon train language --preset cpu --out $F/lang-$R
+lovon eval language $F/lang-$R --out $F/lang-eval
+lovon eval navigation --policy $F/lang-$R --scenario moving --episodes 100 --seed 0 --out $F/eval-$R-moving-physics
+lovon eval navigation --policy $F/lang-$R --scenario moving --episodes 100 --seed 1 --out $F/eval-$R-moving-physics-s1
+for S in multigoal displaced moving static pushed; do
+  lovon eval navigation --policy $F/lang-$R --kinematic --scenario $S --episodes 100 --seed 0 --out $F/eval-$R-$S
+done
+# and `python docs/runs/2026-12-24-cpu-follow-person/table.py > docs/runs/2026-12-24-cpu-follow-person/table.txt`
