@@ -52,6 +52,10 @@ def test_generate_and_stats(capsys, tmp_path: Path) -> None:
                      "--format", "jsonl", "--out", str(tmp_path / "d.jsonl"))  # fmt: skip
     lines = (tmp_path / "d.jsonl").read_text().splitlines()
     assert code == 0 and len(lines) == 50 and tuple(json.loads(lines[0])) == JSONL_FIELDS
+    code, _, _ = run(capsys, "data", "generate", "--num-samples", "2000", "--seed", "3", "--out", str(tmp_path / "f"),
+                     "--set", "teacher=follow", "--set", "followed_prob=0.5")  # fmt: skip
+    meta = json.loads((tmp_path / "f" / "meta.json").read_text())
+    assert code == 0 and meta["options"]["teacher"] == "follow" and meta["options"]["followed_classes"] == ["person"]
     code, out, _ = run(capsys, "data", "stats", str(tmp_path / "d.jsonl"))
     assert code == 0 and "same_instruction" in out
 
@@ -67,6 +71,10 @@ def test_generate_and_stats(capsys, tmp_path: Path) -> None:
         (("data", "classes", "--classes", "/nonexistent.json"), "file not found"),
         (("data", "generate", "--num-samples", "0", "--seed", "1", "--out", "x"), "positive"),
         (("data", "stats", "/nonexistent"), "no such file"),
+        (("data", "generate", "--num-samples", "10", "--seed", "1", "--out", "x", "--set", "teacher=oracle"),
+         "unknown teacher 'oracle'"),
+        (("data", "generate", "--num-samples", "10", "--seed", "1", "--out", "x", "--set", "teacher=follow",
+          "--set", "followed_classes=unicorn"), "'unicorn' not among the vocabulary's classes"),
     ],
 )
 def test_bad_input_is_a_clear_error(capsys, argv, message) -> None:
