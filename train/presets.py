@@ -118,7 +118,7 @@ CPU_L2MM = TransformerConfig(d_model=64, num_layers=2, num_heads=4, d_ff=256, dr
 
 # The test, cpu and gpu presets label a person target with the follow teacher (the rules with
 # lovon_jax.rules.follow_departures) and name a person in one instruction in ten: with legs on
-# held-out moving scenes the cpu preset's SR rose from 0.59 / 0.74 to 0.86 / 0.95 (two seeds)
+# held-out moving scenes the cpu preset's SR rose from 0.59 / 0.74 to 0.84 / 0.93 (two seeds)
 # with the fixed targets' success unchanged (docs/finetune.md, 2026-12-24). The paper preset
 # keeps the paper's rules everywhere.
 FOLLOW_PERSON = dataclasses.replace(LanguageDataConfig().generator, teacher="follow", followed_prob=0.1)
