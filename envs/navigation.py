@@ -46,7 +46,7 @@ from flax import struct
 from lovon_jax import executor as ex
 from lovon_jax import robots, rules
 from lovon_jax.config import ConfigError
-from lovon_jax.vocab import load_vocabulary
+from lovon_jax.vocab import class_indices, load_vocabulary
 
 from . import camera as cam
 from .navigation_rollout import make_rollout
@@ -298,7 +298,8 @@ class NavEnv:
         self.num_classes = len(class_names)  # the detector's classes (the vocabulary's), for the smoother's vote
         self._teacher = teacher_labels
         if config.teacher == "follow":
-            followed = jnp.asarray(np.isin(class_names, _known_classes(config.followed_classes, class_names)))
+            ids = class_indices(class_names, config.followed_classes, "nav.followed_classes", ConfigError)
+            followed = jnp.asarray(np.isin(np.arange(len(class_names)), ids))
             self._teacher = lambda obs: follow_teacher_labels(obs, followed[obs["target_class"]])
         self.physics = None
         if not config.kinematic:
@@ -545,14 +546,6 @@ class NavEnv:
                   + r.collision * f(collided) + r.fall * f(fell) + r.false_success * f(bad)
                   + (r.speed * speed_error + r.tracking * f(out_of_view)) * c.control_dt)  # fmt: skip
         return stats, reward
-
-
-def _known_classes(names: Sequence[str], class_names: Sequence[str]) -> tuple[str, ...]:
-    unknown = [n for n in names if n not in class_names]
-    if unknown:
-        raise ConfigError(f"nav.followed_classes: {', '.join(map(repr, unknown))} not among the vocabulary's "
-                          f"classes ({', '.join(class_names[:8])}, ...)")  # fmt: skip
-    return tuple(names)
 
 
 def make_nav_env(robot: str, config: NavConfig | None = None, locomotion_policy_dir=None,

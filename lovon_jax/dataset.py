@@ -45,7 +45,7 @@ import numpy as np
 
 from lovon_jax import rules, text
 from lovon_jax.config import ConfigError
-from lovon_jax.vocab import Vocabulary
+from lovon_jax.vocab import Vocabulary, class_indices
 
 FORMAT_NAME = "lovon-instructions"
 FORMAT_VERSION = 1
@@ -172,12 +172,8 @@ class VocabArrays:
         self.class_names = vocab.class_names
 
     def class_ids(self, names) -> np.ndarray:
-        """The indices of class ``names``; an unknown name is a DatasetError naming the classes."""
-        unknown = [n for n in names if n not in self.class_names]
-        if unknown:
-            raise DatasetError(f"followed_classes: {', '.join(map(repr, unknown))} not among the vocabulary's "
-                               f"classes ({', '.join(self.class_names[:8])}, ...); set generator.followed_classes")  # fmt: skip
-        return np.array([self.class_names.index(n) for n in names], np.int64)
+        """The indices of class ``names`` (``generator.followed_classes``); an unknown name is a DatasetError."""
+        return np.array(class_indices(self.class_names, names, "generator.followed_classes", DatasetError), np.int64)
 
 
 def _draw_instructions(rng, n, template_pool, arrays: VocabArrays, options):

@@ -112,6 +112,16 @@ class Vocabulary:
         )
 
 
+def class_indices(class_names, names, field: str, error: type[ValueError] = VocabError) -> tuple[int, ...]:
+    """The indices of class ``names`` among ``class_names``; an unknown name raises
+    ``error``, naming ``field`` (the setting to change) and the classes there are."""
+    unknown = [n for n in names if n not in class_names]
+    if unknown:
+        raise error(f"{field}: {', '.join(map(repr, unknown))} not among the vocabulary's classes "
+                    f"({', '.join(class_names[:8])}, ...)")  # fmt: skip
+    return tuple(class_names.index(n) for n in names)
+
+
 def _read_json(path: Path):
     try:
         return json.loads(Path(path).read_text())
