@@ -263,3 +263,25 @@ def test_sim_run_in_a_fresh_process(bundle, tmp_path) -> None:
     projection = [sys.executable, "-m", "lovon_jax.cli", "run", "--bundle", str(bundle), "--backend", "sim",
                   "--task", "go to the chair at 0.5 m/s", "--detector", "projection", "--max-steps", "3"]  # fmt: skip
     assert subprocess.run(projection, capture_output=True, timeout=300).returncode in (0, 1)
+
+
+class FallingBackend(LogBackend):
+    """A log back-end whose robot falls during its ``at``-th wait."""
+
+    def __init__(self, at: int):
+        super().__init__(io.StringIO())
+        self.at, self.waits, self.fallen = at, 0, False
+
+    def wait(self, dt: float) -> None:
+        super().wait(dt)
+        self.waits += 1
+        self.fallen = self.fallen or self.waits >= self.at
+
+
+def test_a_fall_ends_the_run_at_once(bundle, video) -> None:
+    loop, _ = _loop(bundle, FrameSource(str(video)))
+    backend = loop.backend = FallingBackend(at=7)
+    summary = loop.run(TASK)
+    assert summary["stop_reason"] == "fallen" and summary["fallen"] and not summary["success"]
+    assert summary["steps"] == 7 and summary["subgoals"][0]["steps"] == 7
+    assert backend.commands[-1][1:] == (0.0, 0.0, 0.0)
