@@ -14,7 +14,7 @@ BUNDLES = Path(__file__).resolve().parent.parent / "bundles"
 
 @pytest.mark.parametrize(("name", "robot", "d_model", "weights"),
                          [("go2-cpu", "go2", 64, "float32"), ("h1_2-cpu", "h1_2", 64, "float32"),
-                          ("go2-gpu", "go2", 256, "float16")])  # fmt: skip
+                          ("b2-cpu", "b2", 64, "float32"), ("go2-gpu", "go2", 256, "float16")])  # fmt: skip
 def test_shipped_bundle_loads(name: str, robot: str, d_model: int, weights: str) -> None:
     bundle = load_bundle(BUNDLES / name)
     assert bundle.robot == robot
