@@ -2,7 +2,7 @@
 # Language-stage GPU run: throughput benchmarks (gpu preset in bf16, paper preset in float32),
 # then the gpu preset end to end (1M samples, base L2MM, up to 25 epochs: as many as fit the
 # time budget, so the command ends inside the device's 10-minute limit), then the held-out
-# evaluation. Results go to $OUT, with the run (without data/, checkpoints/ and tb/: what the
+# evaluation (BENCH=0 leaves it to `lovon eval language` elsewhere). Results go to $OUT, with the run (without data/, checkpoints/ and tb/: what the
 # fine-tune, `lovon eval` and `lovon export` need) as language.tgz and the L2MM exported for
 # ROBOT as a float16 bundle (base-bundle.tgz). Usage on the device machine, after the wheel
 # install line:
@@ -34,4 +34,4 @@ cp "$RUN/metrics.jsonl" "$RUN/summary.json" "$OUT/"
 tar czf "$OUT/language.tgz" -C "$(dirname "$RUN")" --exclude=data --exclude=checkpoints --exclude=tb "$(basename "$RUN")"
 lovon export "$RUN" --robot "$ROBOT" --weights float16 --out /tmp/base-bundle 2>&1 | tee -a "$OUT/train_gpu.log"
 tar czf "$OUT/base-bundle.tgz" -C /tmp base-bundle
-lovon eval language "$RUN" --out "$OUT/eval"
+[ "${BENCH:-1}" = 1 ] && lovon eval language "$RUN" --out "$OUT"
