@@ -34,4 +34,4 @@ cp "$RUN/metrics.jsonl" "$RUN/summary.json" "$OUT/"
 tar czf "$OUT/language.tgz" -C "$(dirname "$RUN")" --exclude=data --exclude=checkpoints --exclude=tb "$(basename "$RUN")"
 lovon export "$RUN" --robot "$ROBOT" --weights float16 --out /tmp/base-bundle 2>&1 | tee -a "$OUT/train_gpu.log"
 tar czf "$OUT/base-bundle.tgz" -C /tmp base-bundle
-[ "${BENCH:-1}" = 1 ] && lovon eval language "$RUN" --out "$OUT"
+if [ "${BENCH:-1}" = 1 ]; then lovon eval language "$RUN" --out "$OUT"; fi
