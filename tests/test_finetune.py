@@ -76,10 +76,9 @@ def test_cut_fine_tuning_resumes_and_tracks_heldout_accuracy(navigation_run) -> 
     assert [r["loss/reinforcement_weight"] for r in records] == [0.0, 1.0]  # the critic warmed up first
 
 
-def test_best_is_the_highest_validation_success_then_spl(navigation_run, language_run: Path) -> None:
-    """best/ holds the pretrained L2MM or a call's, whichever scored highest (success,
-    then SPL) on the validation scenes (ties: the earliest), and those params score
-    that again."""
+def test_best_follows_the_validation_rule_call_by_call(navigation_run, language_run: Path) -> None:
+    """best/ holds the pretrained L2MM or the call the rule (replaces_best, tested below)
+    picks as the calls come, and those params score that again."""
     from lovon_jax.envs.navigation import make_nav_env
     from lovon_jax.train import finetune
     from lovon_jax.train.pretrain import load_language_run
@@ -92,15 +91,17 @@ def test_best_is_the_highest_validation_success_then_spl(navigation_run, languag
     language = load_language_run(language_run)
     validate = finetune.make_validation(make_nav_env("go2", config.nav), config, "go2", language)
     pretrained_mission = second["heldout_pretrained"]["heldout/mission"]
-    eligible = [100 * (pretrained_mission - r["heldout/mission"]) <= config.max_grounding_drop_points
-                for r in records]  # fmt: skip
+    expected = {"call": -1, **validate(language.params["l2mm"])}
+    for r in records:
+        candidate = {**r, "heldout_drop_points": 100 * (pretrained_mission - r["heldout/mission"])}
+        if finetune.replaces_best(expected, candidate, config.max_grounding_drop_points, config.best_spl_margin):
+            expected = candidate
+
     def score(figures: dict) -> tuple[float, float]:
         return figures["validation/success"], figures["validation/spl"]
 
-    scores = [score(validate(language.params["l2mm"]))] + [
-        score(r) if ok else (-1.0, -1.0) for r, ok in zip(records, eligible)]
-    assert best["call"] == scores.index(max(scores)) - 1  # index(): ties go to the earliest
-    assert score(validate(load_language_run(out).params["l2mm"])) == score(best) == max(scores)
+    assert best["call"] == expected["call"]
+    assert score(validate(load_language_run(out).params["l2mm"])) == score(best) == score(expected)
 
 
 def test_a_resume_keeps_the_best_record_only_while_it_describes_best(navigation_run, language_run: Path,
@@ -144,11 +145,13 @@ def test_a_call_replaces_the_best_only_if_better_and_grounded() -> None:
     def candidate(success, spl, drop):
         return {"validation/success": success, "validation/spl": spl, "heldout_drop_points": drop}
 
-    assert replaces_best(best, candidate(0.6, 0.1, 0.2), 0.5)  # success first
-    assert replaces_best(best, candidate(0.5, 0.45, 0.0), 0.5)  # same success: the better paths
-    assert not replaces_best(best, candidate(0.5, 0.4, 0.0), 0.5)  # a tie keeps the earlier one
-    assert not replaces_best(best, candidate(0.4, 0.9, 0.0), 0.5)
-    assert not replaces_best(best, candidate(0.9, 0.9, 0.7), 0.5)  # grounding lost
+    assert replaces_best(best, candidate(0.6, 0.1, 0.2), 0.5, 0.005)  # success first
+    assert replaces_best(best, candidate(0.5, 0.45, 0.0), 0.5, 0.005)  # same success: the better paths
+    assert not replaces_best(best, candidate(0.5, 0.404, 0.0), 0.5, 0.005)  # by less than the margin
+    assert replaces_best(best, candidate(0.5, 0.404, 0.0), 0.5, 0.0)
+    assert not replaces_best(best, candidate(0.5, 0.4, 0.0), 0.5, 0.0)  # a tie keeps the earlier one
+    assert not replaces_best(best, candidate(0.4, 0.9, 0.0), 0.5, 0.005)
+    assert not replaces_best(best, candidate(0.9, 0.9, 0.7), 0.5, 0.005)  # grounding lost
 
 
 def test_fine_tuned_run_loads_as_a_language_run(navigation_run, language_run: Path) -> None:

@@ -22,7 +22,7 @@ every call the synthetic held-out accuracy of the L2MM is measured and logged ne
 to the pretrained model's, and after every ``validation_every``-th its success on
 validation scenes (train split, seeds the training pool does not use): the stage's
 result is the best of the pretrained L2MM and every validated call's, by validation
-success (then SPL) among those whose grounding stayed within
+success (then SPL, by more than ``best_spl_margin``) among those whose grounding stayed within
 ``max_grounding_drop_points``, so a fine-tuning that goes wrong falls back to what it
 started from instead of handing on its last parameters.
 
@@ -313,15 +313,17 @@ def validation_due(call: int, config: NavigationConfig) -> bool:
     return (call + 1) % config.validation_every == 0 or call + 1 == config.ppo.num_calls
 
 
-def replaces_best(best: dict, candidate: dict, max_drop_points: float) -> bool:
+def replaces_best(best: dict, candidate: dict, max_drop_points: float, spl_margin: float) -> bool:
     """Whether a call's figures (``validation/success``, ``validation/spl``,
     ``heldout_drop_points``) make it the new best: grounding within budget, and higher
-    validation success, or the same success with a higher SPL (once the pretrained
-    L2MM completes every validation scene, only its paths can get better)."""
-    def score(figures: dict) -> tuple[float, float]:
-        return figures["validation/success"], figures["validation/spl"]
-
-    return candidate["heldout_drop_points"] <= max_drop_points and score(candidate) > score(best)
+    validation success, or the same success with an SPL more than ``spl_margin`` higher
+    (once the pretrained L2MM completes every validation scene, only its paths can get
+    better; a gain below the margin is not worth replacing a model already validated)."""
+    if candidate["heldout_drop_points"] > max_drop_points:
+        return False
+    if candidate["validation/success"] != best["validation/success"]:
+        return candidate["validation/success"] > best["validation/success"]
+    return candidate["validation/spl"] > best["validation/spl"] + spl_margin
 
 
 def start_best(out: Path, language: LanguageRun, validate) -> tuple[dict, dict]:
@@ -482,7 +484,7 @@ def train_navigation(
                      "validation/success": record["validation/success"],
                      "validation/spl": record["validation/spl"],
                      "heldout_drop_points": drop_points(record)}  # fmt: skip
-        if replaces_best(best, candidate, config.max_grounding_drop_points):
+        if replaces_best(best, candidate, config.max_grounding_drop_points, config.best_spl_margin):
             best, best_l2mm = {**candidate, "params_sha256": params_digest(l2mm)}, l2mm
             distributed.run_on_primary(
                 lambda: save_best(out, {"l2mm": l2mm, "ioe": language.params["ioe"]}, best))

@@ -337,6 +337,9 @@ class NavigationConfig:
             keeps the parameters with the highest validation success, ties broken by
             SPL (the pretrained ones until a call beats them); 0 keeps the last call's
             parameters.
+        best_spl_margin: at the same validation success, a call replaces the best only
+            with an SPL more than this higher. Without it the cpu ablation's lr-3e-5
+            imitation arm handed on a call at SPL 0.86474 against the pretrained 0.86471.
         validation_every: validate after every this many calls (and after the last):
             on an H200 a validation (160 scenes to their time limit) takes 8 s, half
             of a gpu-preset call.
@@ -370,6 +373,7 @@ class NavigationConfig:
     init_log_std: float = -2.3
     validation_scenes_per_scenario: int = 32
     validation_every: int = 1
+    best_spl_margin: float = 0.005
     max_grounding_drop_points: float = 0.5
     compute_dtype: str = "auto"
 
