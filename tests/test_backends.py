@@ -119,14 +119,33 @@ class StandinClient:
         return 0, list(cv2.imencode(".jpg", frame)[1].tobytes())
 
 
+class StandinSubscriber:
+    """Stand-in of unitree_sdk2py's ChannelSubscriber: keeps the topic and the handler."""
+
+    instances: list = []
+
+    def __init__(self, topic, message_type):
+        self.topic, self.message_type, self.handler, self.closed = topic, message_type, None, False
+        StandinSubscriber.instances.append(self)
+
+    def Init(self, handler, queue_length):
+        self.handler = handler
+
+    def Close(self):
+        self.closed = True
+
+
 @pytest.fixture
 def standin_unitree(monkeypatch):
     """Stand-in ``unitree_sdk2py`` modules with the documented import paths."""
-    StandinClient.instances = []
+    StandinClient.instances, StandinSubscriber.instances = [], []
     initialised = []
     modules = {
         "unitree_sdk2py": {}, "unitree_sdk2py.core": {},
-        "unitree_sdk2py.core.channel": {"ChannelFactoryInitialize": lambda *a: initialised.append(a)},
+        "unitree_sdk2py.core.channel": {"ChannelFactoryInitialize": lambda *a: initialised.append(a),
+                                        "ChannelSubscriber": StandinSubscriber},
+        "unitree_sdk2py.idl.unitree_go.msg.dds_": {"SportModeState_": "unitree_go SportModeState_"},
+        "unitree_sdk2py.idl.unitree_hg.msg.dds_": {"LowState_": "unitree_hg LowState_"},
         "unitree_sdk2py.go2.sport.sport_client": {"SportClient": type("SportClient", (StandinClient,), {})},
         "unitree_sdk2py.b2.sport.sport_client": {"SportClient": type("SportClient", (StandinClient,), {})},
         "unitree_sdk2py.h1.loco.h1_loco_client": {"LocoClient": type("LocoClient", (StandinClient,), {})},
@@ -188,6 +207,26 @@ def test_every_backend_takes_the_same_calls(name, robot, standin_rclpy, standin_
         assert (camera is None) == (robot == "h1_2")  # the H1-2 has no SDK video client
     if name == "sim":
         assert backend.now() == pytest.approx(0.2) and not backend.fallen
+
+
+@pytest.mark.parametrize("robot, topic", [("go2", "rt/sportmodestate"), ("b2", "rt/sportmodestate"),
+                                          ("h1_2", "rt/lowstate")])  # fmt: skip
+def test_unitree_reports_a_fall_from_the_imu(standin_unitree, robot, topic) -> None:
+    """Roll and pitch past the sim's 60 degree tilt set ``fallen``, and it stays set."""
+    backend = make_backend("unitree", robot)
+    (subscriber,) = StandinSubscriber.instances
+    assert subscriber.topic == topic
+
+    def state(roll, pitch):
+        return types.SimpleNamespace(imu_state=types.SimpleNamespace(rpy=[roll, pitch, 2.5]))
+
+    subscriber.handler(state(0.7, -0.7))  # 54 degrees from upright (cos 0.7 squared = 0.585)
+    assert not backend.fallen
+    subscriber.handler(state(1.2, 0.0))  # on its side
+    subscriber.handler(state(0.0, 0.0))  # a message after the fall does not clear it
+    assert backend.fallen
+    backend.close()
+    assert subscriber.closed
 
 
 def test_unitree_video_frames_are_decoded(standin_unitree) -> None:

@@ -11,8 +11,8 @@ The planner gives the sub-goals (one at a time); the IOE names each one's target
 class; the blur gate and the smoother are :mod:`lovon_jax.perception`'s, the
 execution logic is :mod:`lovon_jax.executor`'s, all with ``xp=numpy``. The
 watchdog holds the robot still while frames or valid detections stall, and ends
-the run when a stall lasts; a back-end that reports a fall (the sim's ``fallen``)
-ends the run at once (``stop_reason`` "fallen"); on any exception and on Ctrl-C
+the run when a stall lasts; a back-end that reports a fall (``fallen``: the sim's
+and the unitree back-end's) ends the run at once (``stop_reason`` "fallen"); on any exception and on Ctrl-C
 the robot is stopped before the loop returns or raises.
 
 The summary (``DIR/summary.json``) has DESIGN.md's keys ``task, robot, backend,
