@@ -1,12 +1,15 @@
 """Where the two runs fall: the falls of their 13 push-0.5 evals (eval/NAME-p0.5-seedS.json),
 counted by the episode's command, the time of the fall and the episode's conditions.
-Usage, from this folder: python falls_by_command.py > eval/falls_by_command.txt"""
+Usage, from this folder: python falls_by_command.py > eval/falls_by_command.txt
+(or python falls_by_command.py EVAL_DIR NAME...: other runs' evals, as session 31's)"""
 import json
+import sys
 
-for name in ("go2-linvel", "b2-linvel"):
+folder, names = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 2 else ("eval", ["go2-linvel", "b2-linvel"])
+for name in names:
     falls = []
     for seed in range(13):
-        listed = json.load(open(f"eval/{name}-p0.5-seed{seed}.json"))["falls"]
+        listed = json.load(open(f"{folder}/{name}-p0.5-seed{seed}.json"))["falls"]
         falls += listed if isinstance(listed, list) else []  # 0 when none fell
 
     def count(condition):
