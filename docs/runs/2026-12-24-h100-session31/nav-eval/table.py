@@ -1,7 +1,9 @@
+"""The held-out table of README.md from the evals' results: python table.py"""
 import json, os
-E = "runs/s31/nav-eval"
+from pathlib import Path
+E = Path(__file__).parent  # the evals' results.json, kept here as NAME-results.json
 def row(name):
-    p = f"{E}/{name}/results.json"
+    p = E / f"{name}-results.json"
     if not os.path.exists(p):
         return "—"
     r = json.load(open(p))
