@@ -2,10 +2,10 @@
 # Language-stage GPU run: throughput benchmarks (gpu preset in bf16, paper preset in float32),
 # then the gpu preset end to end (1M samples, base L2MM, up to 25 epochs: as many as fit the
 # time budget, so the command ends inside the device's 10-minute limit), then the held-out
-# evaluation (BENCH=0 leaves it to `lovon eval language` elsewhere). Results go to $OUT, with the run (without data/, checkpoints/ and tb/: what the
-# fine-tune, `lovon eval` and `lovon export` need) as language.tgz and the L2MM exported for
-# ROBOT as a float16 bundle (base-bundle.tgz). Usage on the device machine, after the wheel
-# install line:
+# evaluation (BENCH=0 leaves it to `lovon eval language` elsewhere). Results go to $OUT,
+# with the run (without data/, checkpoints/ and tb/: what the fine-tune, `lovon eval` and
+# `lovon export` need) as language.tgz and the L2MM exported for ROBOT as a float16 bundle
+# (base-bundle.tgz). Usage on the device machine, after the wheel install line:
 #   BUDGET_S=540 bash benchmarks/gpu_language.sh
 # BENCH=0 skips the benchmarks and EPOCHS=N fixes the epochs instead of fitting them.
 set -euo pipefail

@@ -222,7 +222,7 @@ def test_unitree_reports_a_fall_from_the_imu(standin_unitree, robot, topic) -> N
 
     subscriber.handler(state(0.7, -0.7))  # 54 degrees from upright (cos 0.7 squared = 0.585)
     assert not backend.fallen
-    subscriber.handler(state(1.2, 0.0))  # on its side
+    subscriber.handler(state(1.2, 0.0))  # 69 degrees: over
     subscriber.handler(state(0.0, 0.0))  # a message after the fall does not clear it
     assert backend.fallen
     backend.close()

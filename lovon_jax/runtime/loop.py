@@ -12,8 +12,8 @@ class; the blur gate and the smoother are :mod:`lovon_jax.perception`'s, the
 execution logic is :mod:`lovon_jax.executor`'s, all with ``xp=numpy``. The
 watchdog holds the robot still while frames or valid detections stall, and ends
 the run when a stall lasts; a back-end that reports a fall (``fallen``: the sim's
-and the unitree back-end's) ends the run at once (``stop_reason`` "fallen"); on any exception and on Ctrl-C
-the robot is stopped before the loop returns or raises.
+and the unitree back-end's) ends the run at once (``stop_reason`` "fallen"); on
+any exception and on Ctrl-C the robot is stopped before the loop returns or raises.
 
 The summary (``DIR/summary.json``) has DESIGN.md's keys ``task, robot, backend,
 success, steps, subgoals: [{instruction, object, success, steps, time_s}]`` and
