@@ -10,8 +10,8 @@
 # SNAPSHOT_S seconds (default 60) $OUT/loco-ROBOT.tgz is replaced by the run's config, metrics
 # and latest complete checkpoint, which CARRIED resumes from. PRESET (default gpu) and a
 # machine without nvidia-smi let the script be tried on a CPU with the test preset.
-# Room: the tree (29.1 MB since the cpu bundles of 2026-12-24 session 30) and the wheels of
-# fetch-wheels.sh but pyopengl's (35.6 MB) pass the device's 64 MiB (67.1 MB) with 2.4 MB to
+# Room: the tree (29.5 MB since the records of 2026-12-24 session 31) and the wheels of
+# fetch-wheels.sh but pyopengl's (35.6 MB) pass the device's 64 MiB (67.1 MB) with 1.9 MB to
 # spare; training never imports OpenGL, so pyopengl's wheel (3.2 MB) stays out of .whl.
 set -euo pipefail
 export PYTHONUNBUFFERED=1
