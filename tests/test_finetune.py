@@ -152,6 +152,8 @@ def test_a_call_replaces_the_best_only_if_better_and_grounded() -> None:
     assert not replaces_best(best, candidate(0.5, 0.4, 0.0), 0.5, 0.0)  # a tie keeps the earlier one
     assert not replaces_best(best, candidate(0.4, 0.9, 0.0), 0.5, 0.005)
     assert not replaces_best(best, candidate(0.9, 0.9, 0.7), 0.5, 0.005)  # grounding lost
+    with pytest.raises(ConfigError, match="best_spl_margin"):
+        apply_overrides(navigation_preset("gpu"), ["best_spl_margin=-0.01"])
 
 
 def test_fine_tuned_run_loads_as_a_language_run(navigation_run, language_run: Path) -> None:

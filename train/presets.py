@@ -381,6 +381,9 @@ class NavigationConfig:
         check_compute_dtype(self.compute_dtype)
         if self.validation_every < 1:
             raise ConfigError(f"validation_every must be at least 1, got {self.validation_every}")
+        if self.best_spl_margin < 0:
+            raise ConfigError(f"best_spl_margin must be 0 or more (a negative one lets a lower SPL "
+                              f"replace the best), got {self.best_spl_margin}")
 
 
 NAVIGATION_PRESETS: dict[str, NavigationConfig] = {
